@@ -9,7 +9,7 @@ At a sampled step, the step's **defining hierarchy** (the current action's level
 
 where ``ẏ`` is the solver's answer to that hierarchy (its first solve of the step: for the Q10
 coordination scheme, the whole-hierarchy solve) and ``ẏ*`` the reference's. A last "level" is
-``‖ẏ‖²`` (the minimum-norm level of SPEC §8, iCAT's damping task).
+``‖ẏ‖²`` (the minimum-norm level of docs/cascade.md, iCAT's damping task).
 
 **Lexicographic reading.** Levels are compared in priority order: the first level whose gap
 is *meaningful* (``|gap_k| > GAP_ABS_TOL + GAP_REL_TOL·‖w_k*‖²``) decides. A positive gap there

@@ -13,8 +13,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-
-from scenarios.simulator import MISSION_DAMPING
+from hqp.scenarios.simulator import MISSION_DAMPING
 
 from . import metrics, optimality
 from .metrics import SGM_SHIFT_US, shifted_geometric_mean

@@ -26,8 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-
-from scenarios import spec
+from hqp.scenarios import spec
 
 from . import machine, metrics, optimality, solvers, timing
 
@@ -325,7 +324,7 @@ class _NoBar:
 
 def _run_one(sc, name, horizon, quick, every, bar):
     """Run one (scenario, solver); return its :class:`Record` and trajectory (None on error)."""
-    from scenarios.simulator import Simulation
+    from hqp.scenarios.simulator import Simulation
 
     base = {
         "scenario": sc.name,
@@ -404,7 +403,7 @@ def best_cascade(records: list[Record], scenario: str) -> str | None:
 
 
 def _comparison_figure(sc, trajs, result):
-    from scenarios.plots import plot_comparison, slug
+    from hqp.scenarios.plots import plot_comparison, slug
 
     pair = {}
     if "icat" in trajs:

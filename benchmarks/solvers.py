@@ -58,7 +58,7 @@ def valid_names() -> list[str]:
 def make(name: str):
     """A fresh solver object for a canonical name, as missions build it (the damped cascade
     for ``cascade:``, see :data:`scenarios.simulator.MISSION_DAMPING`)."""
-    from scenarios.simulator import make_solver
+    from hqp.scenarios.simulator import make_solver
 
     return make_solver(canonical(name))
 

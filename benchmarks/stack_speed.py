@@ -1,6 +1,6 @@
 """Solve time of a 13-variable, 9-level UVMS-sized stack, per solver (median of many solves).
 
-    python -m benchmarks.stack_speed [--repeats 2000]
+    python -m hqp.bench.stack_speed [--repeats 2000]
 
 The stack mixes what a UVMS hierarchy holds: joint-limit bounds (7 rows), an attitude
 inequality, an altitude inequality, a 6-row tool equality, a 3-row vehicle equality, a

@@ -1,4 +1,4 @@
-"""Raised-cosine smooth steps used for activations (SPEC §4).
+"""Raised-cosine smooth steps used for activations (docs/icat.md).
 
 ``inc`` rises from ``ymin`` (for ``x ≤ xmin``) to ``ymax`` (for ``x ≥ xmax``); ``dec`` is its
 mirror. Both are C¹ (zero slope at the ends) and vectorised over ``x``.

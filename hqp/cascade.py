@@ -1,4 +1,5 @@
-"""The cascaded QP (SPEC §8): one QP per priority level, higher levels locked at their optimum.
+"""The cascaded QP (docs/cascade.md): one QP per priority level, higher levels locked at their
+optimum.
 
 Level ``k`` solves ``min ½‖w‖²`` over ``(ẏ, w)`` subject to ``l_k ≤ J_k ẏ − w ≤ u_k`` and every
 higher level ``j`` locked at its optimal slack ``w_j*``; a last level minimises ``‖ẏ‖²``, which
@@ -289,7 +290,7 @@ class _Run:
 
     # -- the last level ------------------------------------------------------------------------
     def minimise_norm(self, k: int) -> None:
-        """Final level: ``min ‖ẏ‖²`` within every lock (SPEC §8, as iCAT's damping task)."""
+        """Final level: ``min ‖ẏ‖²`` within every lock (docs/cascade.md, as iCAT's damping task)."""
         Z, x = self.Z, self.x
         if Z.shape[1] == 0:
             return

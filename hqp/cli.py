@@ -1,13 +1,14 @@
 """The ``hqp`` command line: ``hqp solvers``, ``hqp list``, ``hqp run``, ``hqp bench``.
 
 Each sub-command lives with the code it drives and registers itself through an
-``add_parser(subparsers)`` function; heavy imports happen only when a command runs.
+``add_parser(subparsers)`` function, declared in the ``hqp.commands`` entry-point group
+(``pyproject.toml``): the core never imports the applications, and heavy imports happen only
+when a command runs.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 from importlib import metadata
 
@@ -15,8 +16,8 @@ from . import __version__
 from .backends import PREFERRED_BACKENDS, available_backends
 from .errors import HqpError
 
-#: Modules providing sub-commands (each has ``add_parser``), in help order.
-COMMAND_MODULES = ("scenarios.cli", "benchmarks.cli")
+#: Entry-point group of the sub-commands the applications register (``add_parser(subparsers)``).
+COMMAND_GROUP = "hqp.commands"
 
 #: Distribution that ships each qpsolvers backend, for version reporting.
 BACKEND_DISTRIBUTIONS = {
@@ -77,12 +78,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     p = sub.add_parser("solvers", help="list the installed QP backends and their versions")
     p.set_defaults(func=_solvers)
-    for module in COMMAND_MODULES:
-        try:
-            importlib.import_module(module).add_parser(sub)
-        except ModuleNotFoundError as exc:  # a sub-package not built yet must not break the CLI
-            if exc.name not in (module, module.rsplit(".", 1)[0]):
-                raise
+    for entry in sorted(metadata.entry_points(group=COMMAND_GROUP), key=lambda e: e.name):
+        entry.load()(sub)
     return parser
 
 

@@ -1,6 +1,6 @@
 """iCAT task-priority inverse kinematics (Simetti & Casalino 2016), exactly as the course code.
 
-SPEC §4. For a task ``(A, J, ẋ)`` and the state ``(Q, ρ)`` left by higher priorities:
+docs/icat.md. For a task ``(A, J, ẋ)`` and the state ``(Q, ρ)`` left by higher priorities:
 
 * ``X = J Q``; ``P(X, A, Q) = RegPinv(XᵀAAX + Xᵀ(I−A)AX + η(I−Q)ᵀ(I−Q), λ, thr) · XᵀAA``;
 * ``P1 = P(X, A, Q)``, ``P2 = P(X, A, I)``, ``W = X P1``;
@@ -24,7 +24,7 @@ from .hierarchy import Level
 from .solution import Solution
 from .tasks import DEFAULT_ICAT_PARAMS
 
-#: Parameters (λ, threshold, η) of the final damping task (SPEC §4).
+#: Parameters (λ, threshold, η) of the final damping task (docs/icat.md).
 DAMPING_PARAMS: tuple[float, float, float] = DEFAULT_ICAT_PARAMS
 
 
@@ -38,7 +38,8 @@ def reg_pinv(M, lam: float, threshold: float) -> np.ndarray:
 
 
 def icat_pinv(X, A, Q, lam: float, threshold: float, eta: float) -> np.ndarray:
-    """iCAT pseudo-inverse ``P(X, A, Q, λ, thr, η)`` of SPEC §4 (``A`` diagonal as a vector)."""
+    """iCAT pseudo-inverse ``P(X, A, Q, λ, thr, η)`` of docs/icat.md (``A`` diagonal as a
+    vector)."""
     X = np.asarray(X, dtype=float)
     a = _diagonal(A, X.shape[0])
     n = X.shape[1]
@@ -49,7 +50,8 @@ def icat_pinv(X, A, Q, lam: float, threshold: float, eta: float) -> np.ndarray:
 
 
 def icat_task(A, J, Q, rho, xdot, lam=1e-4, threshold=1e-2, eta=10.0):
-    """One iCAT task: returns the updated ``(Q, ρ)`` (SPEC §4). ``A``: vector or m×m diagonal."""
+    """One iCAT task: returns the updated ``(Q, ρ)`` (docs/icat.md). ``A``: vector or m×m
+    diagonal."""
     J = np.asarray(J, dtype=float)
     Q = np.asarray(Q, dtype=float)
     rho = np.asarray(rho, dtype=float)

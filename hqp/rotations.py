@@ -1,4 +1,5 @@
-"""Orientation errors of the course code (SPEC §4): versor lemma, Cartesian error, saturation."""
+"""Orientation errors of the course code (docs/icat.md): versor lemma, Cartesian error,
+saturation."""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ A task here is a block of linear rows on the control vector ``ẏ`` (length ``n`
 * ``Inequality(J, lower, upper)`` asks for ``lower ≤ J ẏ ≤ upper`` (``None`` or ``±inf`` for a
   free side).
 
-Both also carry what the iCAT solver needs (SPEC §4): the activation vector ``activation``
+Both also carry what the iCAT solver needs (docs/icat.md): the activation vector ``activation``
 (one entry per row, in [0, 1], default ones), the iCAT regularisation parameters
 ``icat = (λ, threshold, η)`` and, for an inequality, the reference rate ``reference`` that iCAT
 tracks while the row is active. The cascaded QP ignores activations and references: it treats
@@ -25,7 +25,7 @@ import numpy as np
 
 from .errors import BoundsError, NonFiniteError, ShapeError
 
-#: iCAT parameters (λ, threshold, η) of SPEC §4 used by every task unless told otherwise.
+#: iCAT parameters (λ, threshold, η) of docs/icat.md used by every task unless told otherwise.
 DEFAULT_ICAT_PARAMS: tuple[float, float, float] = (1e-4, 1e-2, 10.0)
 
 

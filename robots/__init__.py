@@ -1,6 +1,7 @@
-"""robots: URDF models and kinematics of the UVMS (SPEC §1–3, §5).
+"""robots: URDF models and kinematics of the UVMS (docs/conventions.md, docs/robots.md,
+docs/scenes.md, docs/tasks.md).
 
->>> import robots
+>>> from hqp import robots
 >>> model = robots.load("robust")                # or "dexrov"; arm="panda" / "xarm7"
 >>> kin = model.kinematics(eta, model.q0)        # η = [x, y, z, roll, pitch, yaw]
 >>> kin.tool_jacobian                            # 6 × nv, rows [ω_t; v_t] in <v>

@@ -54,7 +54,7 @@ class DHRow:
         return rz @ self.constant_transform()
 
 
-#: The 7-joint MARIS arm (SPEC §2), standard DH, θ_i = q_i with no offsets.
+#: The 7-joint MARIS arm (docs/robots.md), standard DH, θ_i = q_i with no offsets.
 MARIS_DH: tuple[DHRow, ...] = (
     DHRow(0.283, 0.0, -math.pi / 2),
     DHRow(0.0, 0.0, math.pi / 2),

@@ -1,6 +1,6 @@
-"""Generate the shipped URDF files of ``robots/urdf/`` from the SPEC §2 numbers.
+"""Generate the shipped URDF files of ``robots/urdf/`` from the docs/robots.md numbers.
 
-Run ``python -m robots.generate`` after changing :mod:`robots.catalog` or :mod:`robots.dh`;
+Run ``python -m hqp.robots.generate`` after changing :mod:`robots.catalog` or :mod:`robots.dh`;
 the tests check that the shipped files equal what this module produces.
 
 Files:

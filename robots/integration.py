@@ -1,4 +1,5 @@
-"""Time integration of the UVMS state ``(η, q)`` under a command ``ẏ = [q̇; v; ω]`` (SPEC §1).
+"""Time integration of the UVMS state ``(η, q)`` under a command ``ẏ = [q̇; v; ω]``
+(docs/conventions.md).
 
 * ``"euler-rpy"`` (default, the course simulator): explicit Euler on
   ``q̇``, ``ṗ = wRv·v`` and ``[φ̇, θ̇, ψ̇] = E(φ, θ)·ω`` with everything evaluated *before* the

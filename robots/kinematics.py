@@ -1,4 +1,4 @@
-"""Kinematic quantities of one UVMS state, in the control order of SPEC §1.
+"""Kinematic quantities of one UVMS state, in the control order of docs/conventions.md.
 
 Every Jacobian here acts on ``ẏ = [q̇ (n_arm); v (3, in <v>); ω (3, in <v>)]`` and is
 ``m × nv`` with ``nv = n_arm + 6``. Angular rows come first wherever a 6-row Jacobian mixes
@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 #: Pinocchio's 6-row Jacobians are [linear; angular]; ours are [angular; linear].
 ANGULAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
 
-#: λ and threshold of the SVD-regularised pseudo-inverse in the manipulability task (SPEC §5).
+#: λ and threshold of the SVD-regularised pseudo-inverse in the manipulability task (docs/tasks.md).
 MANIPULABILITY_PINV_LAMBDA = 1e-4
 MANIPULABILITY_PINV_THRESHOLD = 1e-4
 
@@ -44,7 +44,8 @@ def regularized_pinv(
     lam: float = MANIPULABILITY_PINV_LAMBDA,
     threshold: float = MANIPULABILITY_PINV_THRESHOLD,
 ) -> np.ndarray:
-    """SVD-regularised pseudo-inverse (SPEC §4/§5): ``M = U S Vᵀ``, ``M⁺ = V S⁺ Uᵀ`` with
+    """SVD-regularised pseudo-inverse (docs/icat.md, docs/tasks.md): ``M = U S Vᵀ``, ``M⁺ = V S⁺
+    Uᵀ`` with
     ``S⁺ = σ / (σ² + p)``, ``p = λ(½cos(πσ/thr) + ½)`` for ``σ ≤ thr`` and ``p = 0`` above
     (i.e. ``Dec(0, thr, 0, λ, σ)``), so it is the exact pseudo-inverse away from singularities.
     """
@@ -136,7 +137,7 @@ class Kinematics:
 
     @cached_property
     def manipulability_jacobian(self) -> np.ndarray:
-        """``[Jμ, 0₁ₓ₆]`` (1 × nv), ``Jμ_k = μ·tr(∂bJe/∂q_k · bJe⁺)`` (SPEC §5).
+        """``[Jμ, 0₁ₓ₆]`` (1 × nv), ``Jμ_k = μ·tr(∂bJe/∂q_k · bJe⁺)`` (docs/tasks.md).
 
         ``bJe⁺`` is :func:`regularized_pinv` (λ = thr = 1e-4); with the exact pseudo-inverse this
         is the exact gradient of μ, since ``∂ log det(JJᵀ) = 2 tr(∂J · J⁺)``.
@@ -155,7 +156,7 @@ class Kinematics:
         """Tool twist ``[ω_t; v_t]`` expressed in ``<v>`` (6 × nv).
 
         Arm part ``S_te·diag(vRb, vRb)·bJe``, vehicle part ``[[0, I], [I, −skew(ᵛp_t)]]``
-        (SPEC §5); both come straight from Pinocchio's tool-frame Jacobian, reordered.
+        (docs/tasks.md); both come straight from Pinocchio's tool-frame Jacobian, reordered.
         """
         return self._J_tool[self._model._tool_rows_cols]
 

@@ -1,4 +1,5 @@
-"""The UVMS model: a Pinocchio free-flyer model plus the conventions of SPEC §1–2.
+"""The UVMS model: a Pinocchio free-flyer model plus the conventions of docs/conventions.md,
+docs/robots.md.
 
 :func:`load` gives the two robots of the exercises (``"robust"``, ``"dexrov"``) with the MARIS
 arm from the shipped URDFs, or with another arm (``arm="panda"`` / ``"xarm7"`` / an
@@ -179,7 +180,8 @@ class UVMSModel:
     ) -> tuple[np.ndarray, np.ndarray]:
         """State after applying ``ẏ = [q̇; v; ω]`` (rad/s, m/s, rad/s in ``<v>``) for ``dt`` s.
 
-        ``method``: ``"euler-rpy"`` (default, SPEC §1) or ``"se3"`` (Pinocchio exponential);
+        ``method``: ``"euler-rpy"`` (default, docs/conventions.md) or ``"se3"`` (Pinocchio
+        exponential);
         see :mod:`robots.integration`. Returns new arrays ``(η, q)``.
         """
         eta = vector("eta", eta, 6)
@@ -242,8 +244,9 @@ def load(name: str, arm: str | ArmSpec = "maris", *, eTt=None) -> UVMSModel:
     ``{"maris", "panda", "xarm7"}`` or any :class:`~robots.catalog.ArmSpec`; ``eTt`` (4×4) the
     tool in the flange (default identity). Unknown names raise :class:`UnknownRobotError`.
 
-    With MARIS, ``q0`` is the SPEC §2 initial configuration of that vehicle and ``jlmin``,
-    ``jlmax``, ``q_pref`` the SPEC values; with another arm ``q0`` is zero (clipped into the
+    With MARIS, ``q0`` is the docs/robots.md initial configuration of that vehicle and ``jlmin``,
+    ``jlmax``, ``q_pref`` the values of docs/robots.md; with another arm ``q0`` is zero (clipped
+    into the
     URDF limits), the limits are the URDF's and ``q_pref`` is None.
     """
     key = str(name).lower()

@@ -1,4 +1,4 @@
-"""The scenes of SPEC §3: the rock and the pipe, the seafloor height field and the altitude
+"""The scenes of docs/scenes.md: the rock and the pipe, the seafloor height field and the altitude
 sensor. Units are metres; world z points up (depths are negative).
 
 Seafloor height at (x, y)::
@@ -43,8 +43,8 @@ class Bump:
     sy: float
 
 
-SPEC_BASE_HEIGHT = -40.2
-SPEC_BUMPS: tuple[Bump, ...] = (
+DEFAULT_BASE_HEIGHT = -40.2
+DEFAULT_BUMPS: tuple[Bump, ...] = (
     Bump(4.6, 48.5, 12.5, 3.0, 3.0),
     Bump(6.5, 49.2, 0.0, 6.0, 2.5),
     Bump(3.9, 50.0, -13.5, 4.0, 4.0),
@@ -52,10 +52,10 @@ SPEC_BUMPS: tuple[Bump, ...] = (
 
 
 class Seafloor:
-    """A height field ``z = base + Σ bumps`` (default: the SPEC §3 floor)."""
+    """A height field ``z = base + Σ bumps`` (default: the docs/scenes.md floor)."""
 
     def __init__(
-        self, base_height: float = SPEC_BASE_HEIGHT, bumps: Sequence[Bump] = SPEC_BUMPS
+        self, base_height: float = DEFAULT_BASE_HEIGHT, bumps: Sequence[Bump] = DEFAULT_BUMPS
     ) -> None:
         self.base_height = float(base_height)
         self.bumps = tuple(bumps)
@@ -131,7 +131,7 @@ class Seafloor:
 
 
 class AltitudeSensor:
-    """Range sensor at the vehicle origin looking along ``−z_v`` (SPEC §3)."""
+    """Range sensor at the vehicle origin looking along ``−z_v`` (docs/scenes.md)."""
 
     def __init__(self, seafloor: Seafloor, max_range: float = 100.0) -> None:
         self.seafloor = seafloor

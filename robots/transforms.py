@@ -1,4 +1,4 @@
-"""Small rigid-body helpers shared by the robot modules (SPEC notation).
+"""Small rigid-body helpers shared by the robot modules (notation of docs/conventions.md).
 
 ``rot(a, b, c) = Rz(c)·Ry(b)·Rx(a)`` (roll, pitch, yaw, rad) — exactly ``pin.rpy.rpyToMatrix``
 and the URDF ``rpy`` convention. Homogeneous matrices are 4×4 ``[[R, p], [0, 1]]`` (p in m).

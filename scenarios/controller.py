@@ -1,6 +1,6 @@
 """The controller of one step: evaluate the tasks, build the levels, solve (once or twice).
 
-It also implements the parallel arm–vehicle coordination scheme of SPEC §6 (Q10): solve the
+It also implements the parallel arm–vehicle coordination scheme of docs/missions.md (Q10): solve the
 hierarchy for the vehicle velocity ν, then solve again with ``[0, I₆] ẏ = ν_measured`` on top
 and keep that solve's joint rates.
 """

@@ -3,7 +3,7 @@ title: "DexROV template: the course simulator's example controller (reproduction
 description: >
   The DexROV simulator's own example controller, unchanged: one action with the
   manipulability, horizontal-attitude and tool-position tasks in that priority order (iCAT ends
-  every step with its damping task), every gain, threshold and iCAT parameter at SPEC §5's
+  every step with its damping task), every gain, threshold and iCAT parameter at docs/tasks.md's
   template values, euler-rpy integration. The tool is driven towards 0.6 m above the pipe centre
   (−1.94, 10.66, −31.47), pointing down (goal_rpy [π, 0, 0]), by the vehicle and the arm
   together. With the iCAT solver this run reproduces the course simulator to numerical

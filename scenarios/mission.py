@@ -1,7 +1,7 @@
 """Missions: a unified hierarchy, actions drawn from it, triggers and smooth transitions.
 
 An **action** is an ordered subset of the unified hierarchy's tasks; it ends when its trigger
-holds and the next action starts (SPEC §6). Transitions last ``transition_time`` T:
+holds and the next action starts (docs/missions.md). Transitions last ``transition_time`` T:
 
 * **iCAT** phases tasks with the sequencing activation ``a_p``: ``Inc(0, T, 0, 1, t − t_s)`` for
   tasks entering, ``Dec(0, T, 0, 1, t − t_s)`` for tasks leaving, 1 for tasks kept; the total

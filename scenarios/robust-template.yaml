@@ -3,7 +3,7 @@ title: "ROBUST template: the course simulator's example controller (reproduction
 description: >
   The ROBUST simulator's own example controller, unchanged: one action with the manipulability,
   horizontal-attitude and tool-position tasks in that priority order (iCAT adds its final
-  damping task), every gain, threshold and iCAT parameter at SPEC §5's template values, euler-rpy
+  damping task), every gain, threshold and iCAT parameter at docs/tasks.md's template values, euler-rpy
   integration. The tool is driven to the rock centre (12.2025, 37.3748, -39.886) pointing down
   (goal_rpy [0, pi, pi/2]) by the vehicle and the arm together, from the start
   [8.5, 38.5, -36, 0, -0.06, 0.5], for the course's 10 s. With the iCAT solver this run must

@@ -1,4 +1,4 @@
-"""The kinematic simulator (SPEC §1): one control step every ``dt``, logging every step.
+"""The kinematic simulator (docs/conventions.md): one control step every ``dt``, logging every step.
 
 A step: kinematics → tasks (Jacobians, references, activations) → solve → integrate →
 update the mission phase → log. The logged row at ``t`` is the state at ``t`` and the command
@@ -10,10 +10,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+import hqp.robots as robots
 import numpy as np
 
 import hqp
-import robots
 
 from .controller import Controller
 from .mission import Mission
@@ -78,7 +78,7 @@ class Simulation:
             self.mission, self.tasks, solver, coordination=scenario.coordination is not None
         )
         self.seafloor = robots.Seafloor()
-        # SPEC §2: only the ROBUST vehicle carries the sensor; the model knows which it is.
+        # docs/robots.md: only the ROBUST vehicle carries the sensor; the model knows which it is.
         has_sensor = self.model.has_altitude_sensor
         self.sensor = robots.AltitudeSensor(self.seafloor) if has_sensor else None
 

@@ -9,6 +9,7 @@ that decide success. Any problem raises :class:`ScenarioError` naming the file a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ from .mission import Action, Condition
 from .tasks import TASK_TYPES
 
 #: Folder of the shipped scenario files.
-SCENARIO_DIR = Path(__file__).resolve().parent
+SCENARIO_DIR = Path(str(resources.files(__package__)))
 
 REQUIRED = ("name", "robot", "duration", "start", "tasks", "hierarchy", "actions", "criteria")
 OPTIONAL = (

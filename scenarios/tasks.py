@@ -1,4 +1,4 @@
-"""The UVMS task catalogue (SPEC §5): one definition serves both solvers.
+"""The UVMS task catalogue (docs/tasks.md): one definition serves both solvers.
 
 Every task reads the step's :class:`Context` (the robot kinematics, the sensed altitude, the
 measured vehicle velocity) and returns an :class:`hqp.Equality` or :class:`hqp.Inequality` whose
@@ -9,7 +9,7 @@ rows act on ``ẏ = [q̇ (7); v (3, in <v>); ω (3, in <v>)]``:
 * **iCAT** reads ``J`` with ``reference`` (the task reference rate ``ẋ``) and ``activation``
   (the internal bell activation times the mission's sequencing activation).
 
-Gains are in 1/s, distances in m, angles in rad; the defaults are SPEC §5's.
+Gains are in 1/s, distances in m, angles in rad; the defaults are docs/tasks.md's.
 """
 
 from __future__ import annotations

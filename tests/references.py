@@ -1,7 +1,7 @@
 """Independent reference solvers for the hqp test suite.
 
 Nothing here imports :mod:`hqp`: these are the oracles the library is checked against, written
-from the mathematics (SPEC §4 and §8) with numpy/scipy only.
+from the mathematics (docs/icat.md and docs/cascade.md) with numpy/scipy only.
 
 * :func:`nullspace_recursion` -- the closed-form pseudo-inverse nullspace recursion for
   equality-only stacks, ``x_k = x_{k-1} + (J_k P_{k-1})^+ (b_k - J_k x_{k-1})``,
@@ -16,7 +16,7 @@ from the mathematics (SPEC §4 and §8) with numpy/scipy only.
 * :func:`parse_lexls` -- a parser for the LexLS ``.dat`` format.
 * :func:`daqp_hierarchical` -- a thin call of DAQP's own hierarchical least-squares mode
   (a third-party solver, *not* an oracle; see ``test_cascade.py``).
-* ``spec_*`` -- a literal transcription of SPEC §4 (iCAT), for randomised comparisons.
+* ``spec_*`` -- a literal transcription of docs/icat.md (iCAT), for randomised comparisons.
 * random problem generators with fixed seeds.
 
 A "level" given to the references is a tuple ``(A, lower, upper)``: rows ``A`` (m x n) and
@@ -536,7 +536,7 @@ class LexLSProblem:
 
 
 def parse_lexls(path) -> LexLSProblem:
-    """Parse a LexLS ``.dat`` file (format: shared/data/lexls/README.md)."""
+    """Parse a LexLS ``.dat`` file (format: tests/data/lexls/README.md)."""
     sections: dict[str, list[list[str]]] = {}
     current = None
     for raw in Path(path).read_text().splitlines():
@@ -606,7 +606,7 @@ def daqp_hierarchical(levels, **settings):
 
 
 # --------------------------------------------------------------------------------------------
-# SPEC §4 transcription (iCAT), for randomised comparisons
+# docs/icat.md transcription (iCAT), for randomised comparisons
 # --------------------------------------------------------------------------------------------
 
 

@@ -6,12 +6,12 @@ import csv
 
 import numpy as np
 import pytest
+from hqp.bench import metrics, optimality, solvers
+from hqp.bench.runner import BASE_COLUMNS, run_bench
+from hqp.scenarios import spec
 
 import hqp
-from benchmarks import metrics, optimality, solvers
-from benchmarks.runner import BASE_COLUMNS, run_bench
 from hqp.cli import main
-from scenarios import spec
 
 #: Q4's structure on a 0.4 s horizon; the first action ends on a timer so a transition happens.
 TINY = """\

@@ -1,4 +1,4 @@
-"""hqp.CascadeQP against exact references (SPEC §8), on every installed backend.
+"""hqp.CascadeQP against exact references (docs/cascade.md), on every installed backend.
 
 Per-level optimality is checked as ``|‖w_k‖² − ref_k| ≤ 1e-6 (1 + |ref_k|)`` for every level k.
 Where the reference gives the unique minimum-norm solution x, ``sol.x`` is compared to it with

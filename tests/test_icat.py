@@ -1,6 +1,7 @@
-"""iCAT (SPEC §4): bell functions, regularised pseudo-inverses, icat_task, ICAT().solve, and the
+"""iCAT (docs/icat.md): bell functions, regularised pseudo-inverses, icat_task, ICAT().solve, and
+the
 rotation helpers. Expected values are computed by hand / in closed form in the tests; a literal
-transcription of SPEC §4 in references.py is used only for randomised comparisons.
+transcription of docs/icat.md in references.py is used only for randomised comparisons.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ LAM, THR, ETA = 1e-4, 1e-2, 10.0
 
 
 def p_reg(s, lam=LAM, thr=THR):
-    """SPEC: p = Dec(0, thr, 0, lam, s) = lam (cos(pi s / thr)/2 + 1/2) for 0 <= s < thr, else 0."""
+    """docs/icat.md: p = Dec(0, thr, 0, lam, s) = lam (cos(pi s / thr)/2 + 1/2) for 0 <= s < thr,
+    else 0."""
     return lam * (0.5 * math.cos(math.pi * s / thr) + 0.5) if s < thr else 0.0
 
 
@@ -79,7 +81,7 @@ def test_bells_with_general_ranges():
     assert float(hqp.inc(1.0, 3.0, 2.0, 5.0, 3.0)) == pytest.approx(5.0, abs=1e-14)
     assert float(hqp.dec(1.0, 3.0, 2.0, 5.0, 1.0)) == pytest.approx(5.0, abs=1e-14)
     assert float(hqp.dec(1.0, 3.0, 2.0, 5.0, 3.0)) == pytest.approx(2.0, abs=1e-14)
-    # the SPEC's dec used by RegPinv: Dec(0, thr, 0, lam, s)
+    # the dec of docs/icat.md used by RegPinv: Dec(0, thr, 0, lam, s)
     assert float(hqp.dec(0.0, THR, 0.0, LAM, 0.0)) == pytest.approx(LAM, rel=1e-15)
     assert float(hqp.dec(0.0, THR, 0.0, LAM, THR / 2)) == pytest.approx(LAM / 2, rel=1e-14)
 
@@ -358,7 +360,7 @@ def test_icat_solve_stacks_a_levels_tasks_in_order():
 
 
 def test_icat_solve_tracks_inequality_reference_when_active():
-    # an active inequality row is tracked at its reference rate (SPEC §4/§5)
+    # an active inequality row is tracked at its reference rate (docs/icat.md, docs/tasks.md)
     J = np.array([[1.0, 0.0]])
     task = hqp.Inequality(J, lower=[-1.0], upper=[1.0], reference=[0.3], activation=[1.0])
     sol = hqp.ICAT().solve([[task]])

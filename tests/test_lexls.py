@@ -1,4 +1,4 @@
-"""The LexLS test problem ``shared/data/lexls/test_01.dat`` (88 variables, 5 levels).
+"""The LexLS test problem ``tests/data/lexls/test_01.dat`` (88 variables, 5 levels).
 
 Known answer (README beside the file): levels 0-3 are met exactly, level 4's minimal squared
 violation is 1.588896 (7 significant digits). The reference value used here is the level-4
@@ -17,7 +17,7 @@ import references as R
 
 import hqp
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "lexls" / "test_01.dat"
+DATA = Path(__file__).resolve().parent / "data" / "lexls" / "test_01.dat"
 README_VALUE = 1.588896
 LEVEL_TOL = 1e-6
 BIG = 1e12  # LexLS writes "no bound" as +-1e12 in this file
@@ -27,8 +27,8 @@ BIG = 1e12  # LexLS writes "no bound" as +-1e12 in this file
 def path():
     if not DATA.is_file():
         pytest.fail(
-            f"LexLS test problem not found at {DATA}: the repository must sit beside shared/ "
-            "(shared/data/lexls/test_01.dat); this test must not be skipped"
+            f"LexLS test problem not found at {DATA} (shipped in tests/data/lexls/); "
+            "this test must not be skipped"
         )
     return DATA
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 import yaml
+from hqp.scenarios import spec
+from hqp.scenarios.mission import Action, Condition, Mission
+from hqp.scenarios.simulator import Simulation
 
 import hqp
-from scenarios import spec
-from scenarios.mission import Action, Condition, Mission
-from scenarios.simulator import Simulation
 
 WAYPOINT = [10.5, 37.5, -38.0, 0.0, 0.0, 0.5]
 #: Largest per-step change of any ẏ component (m/s or rad/s per 5 ms step) accepted across an

@@ -1,4 +1,5 @@
-"""Requirements of the robot models (SPEC §1, §2, §5): URDFs, forward kinematics, Jacobians,
+"""Requirements of the robot models (docs/conventions.md, docs/robots.md, docs/tasks.md): URDFs,
+forward kinematics, Jacobians,
 integration and input errors.
 
 Jacobians are checked against central finite differences of the forward maps, step
@@ -12,13 +13,13 @@ from __future__ import annotations
 import math
 import time
 
+import hqp.robots as robots
 import numpy as np
 import pinocchio as pin
 import pytest
+from hqp.robots.generate import generated_files
 
-import robots
 from hqp.errors import ConfigurationError, HqpError, NonFiniteError, ShapeError
-from robots.generate import generated_files
 
 EPS = 1e-6
 TOL = 1e-6
@@ -179,7 +180,7 @@ def test_model_carries_spec_numbers(models, name):
 
 
 # ---------------------------------------------------------------------------------------------
-# forward kinematics check values (SPEC §2)
+# forward kinematics check values (docs/robots.md)
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -321,7 +322,7 @@ def test_kinematics_objects_do_not_share_state(models):
 
 
 # ---------------------------------------------------------------------------------------------
-# integration (SPEC §1)
+# integration (docs/conventions.md)
 
 
 def test_euler_rpy_step_matches_hand_computation(models):

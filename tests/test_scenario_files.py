@@ -4,8 +4,7 @@ import copy
 
 import pytest
 import yaml
-
-from scenarios import spec
+from hqp.scenarios import spec
 
 BASE = {
     "name": "tiny",

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from scenarios import spec
-from scenarios.simulator import Simulation, make_solver
+from hqp.scenarios import spec
+from hqp.scenarios.simulator import Simulation, make_solver
 
 DEXROV = ["dexrov-template", "q8", "q8-single-phase", "q9", "q10-small", "q10-large"]
 START = [-1.9379, 4.3813, -29.8242, 0.0, 0.0, 0.0]

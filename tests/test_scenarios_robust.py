@@ -2,7 +2,8 @@
 
 Each scenario is loaded and simulated for 0.5 s with both solvers; its criteria are evaluated
 (not asserted: 0.5 s is far too short for the exercise's outcome — the full runs are the
-benchmark's job). Also checks the start states and goals of SPEC §7, and that the variants of
+benchmark's job). Also checks the start states and goals of docs/exercises.md, and that the
+variants of
 an exercise differ only where they should, so a comparison between them means what its
 ``why`` says.
 """
@@ -13,9 +14,8 @@ import math
 
 import numpy as np
 import pytest
-
-from scenarios import spec
-from scenarios.simulator import Simulation, make_solver
+from hqp.scenarios import spec
+from hqp.scenarios.simulator import Simulation, make_solver
 
 ROBUST = [
     "robust-template",
@@ -39,7 +39,7 @@ ROBUST = [
 ]
 ROCK = [12.2025, 37.3748, -39.886]
 PI = math.pi
-#: SPEC §7 start states.
+#: docs/exercises.md start states.
 START = {
     "q1": [10.5, 35.5, -36.0, 0.0, 0.0, PI / 2],
     "q2": [48.5, 11.5, -33.0, 0.0, 0.0, -PI / 2],

@@ -1,13 +1,14 @@
-"""Requirements of the scene (SPEC §3): constants, seafloor height, ray casting, altitude sensor."""
+"""Requirements of the scene (docs/scenes.md): constants, seafloor height, ray casting, altitude
+sensor."""
 
 from __future__ import annotations
 
 import math
 
+import hqp.robots as robots
 import numpy as np
 import pytest
 
-import robots
 from hqp.errors import ConfigurationError, NonFiniteError
 
 FLOOR = robots.Seafloor()
@@ -67,7 +68,7 @@ def test_floor_reproduces_the_exercise_2_route_profile():
     s = np.linspace(0, 1, 20001)
     x, y = 48.5 + 1.5 * s, 11.5 - 24.0 * s
     gap = cruise - FLOOR.height(x, y)
-    # SPEC §3 quotes 0.81 m for the ridge on the route actually flown; on the straight line
+    # docs/scenes.md quotes 0.81 m for the ridge on the route actually flown; on the straight line
     # start → goal the formula gives 0.69 m (x ≈ 49.25 at y = 0). Either way: < 1 m, at y ≈ 0.
     assert 0.6 < gap.min() < 0.9
     assert abs(y[gap.argmin()]) < 0.5
@@ -115,7 +116,7 @@ def test_tilted_vehicle_over_slope_projection_is_wrong_but_hit_is_exact():
     assert d == pytest.approx(brute_force_hit(origin, direction), abs=1e-9)  # the first hit
     clearance = FLOOR.clearance(origin)
     assert a == pytest.approx(d * wTv[2, 2], abs=1e-12)
-    assert abs(a - clearance) > 0.05  # SPEC §3: the projection misjudges a slope when tilted
+    assert abs(a - clearance) > 0.05  # docs/scenes.md: the projection misjudges a slope when tilted
 
 
 @pytest.mark.parametrize(

@@ -4,13 +4,13 @@ The state moves along ``ẏ`` for ±h: joints ``q ± h q̇``, vehicle ``wTv · e
 twist, since ``v, ω`` are expressed in ``<v>``).
 """
 
+import hqp.robots as robots
 import numpy as np
 import pinocchio as pin
 import pytest
+from hqp.scenarios import tasks as T
 
-import robots
 from hqp.rotations import reduced_versor_lemma
-from scenarios import tasks as T
 
 H = 1e-6
 RNG = np.random.default_rng(7)

@@ -1,4 +1,5 @@
-"""SPEC §7: the two template missions reproduce the course simulator to numerical precision.
+"""docs/exercises.md: the two template missions reproduce the course simulator to numerical
+precision.
 
 We have no MATLAB, so this file carries its own literal transcription of the course
 simulator's main loop for its example ("template") controller, in plain numpy. It shares no code
@@ -8,7 +9,8 @@ rotation matrix, the tool Jacobian assembly, the task references and activations
 euler-rpy vehicle integration are all written out below, following the course's MATLAB files
 (``iCAT_task.m``, ``iCAT_pseudoInverse.m``, ``RegPseudoInverse.m``, ``VersorLemma.m``,
 ``ReducedVersorLemma.m``, ``CartError.m``, ``Saturate.m``, ``integrate_vehicle.m``/``pqr2rpy``)
-as SPEC §1, §4 and §5 state them. Only the robot's kinematic quantities come from
+as docs/conventions.md, docs/icat.md and docs/tasks.md state them. Only the robot's kinematic
+quantities come from
 ``robots`` (``bJe``, the frames ``vTb``/``vTe``/``vTt``, μ and its Jacobian): the point is to
 check the task assembly, iCAT and the integration, not Pinocchio.
 
@@ -30,20 +32,20 @@ from __future__ import annotations
 
 import math
 
+import hqp.robots as robots
 import numpy as np
 import pytest
-
-import robots
 
 DT = 0.005
 ROCK_CENTER = np.array([12.2025, 37.3748, -39.886])
 PIPE_CENTER = np.array([-1.94, 10.66, -31.47])
-#: Initial joints of SPEC §2 (the same on both vehicles except q2).
+#: Initial joints of docs/robots.md (the same on both vehicles except q2).
 Q0 = {
     "robust": [-0.0031, 0.0, 0.0128, -1.2460, 0.0137, 0.0853 - math.pi / 2, 0.0137],
     "dexrov": [-0.0031, 1.2586, 0.0128, -1.2460, 0.0137, 0.0853 - math.pi / 2, 0.0137],
 }
-#: The course's two example missions (SPEC §7): robot, start η, tool goal (position, rpy), s.
+#: The course's two example missions (docs/exercises.md): robot, start η, tool goal (position,
+#: rpy), s.
 TEMPLATES = {
     "robust-template": (
         "robust",
@@ -182,7 +184,7 @@ def skew(v):
 
 
 def integrate_vehicle(p, v_v, deltat):
-    """integrate_vehicle.m with pqr2rpy (SPEC §1, euler-rpy)."""
+    """integrate_vehicle.m with pqr2rpy (docs/conventions.md, euler-rpy)."""
     wRv = rotation(p[3], p[4], p[5])
     w_v = wRv @ v_v[:3]
     phi, theta = p[3], p[4]
@@ -280,9 +282,10 @@ def course_template_run(robot: str, p0, goal_position, goal_rpy, n_steps: int):
 
 
 def project_run(name: str, duration: float | None):
+    from hqp.scenarios import spec
+    from hqp.scenarios.simulator import Simulation
+
     import hqp
-    from scenarios import spec
-    from scenarios.simulator import Simulation
 
     if name not in spec.scenario_names():
         pytest.skip(f"scenario {name!r} is not shipped yet")
@@ -315,7 +318,7 @@ def _runs(name):
 @pytest.mark.parametrize("name", sorted(TEMPLATES))
 def test_template_scenario_is_the_course_mission(name):
     """The scenario file states the course's mission: robot, start, duration, one action."""
-    from scenarios import spec
+    from hqp.scenarios import spec
 
     if name not in spec.scenario_names():
         pytest.skip(f"scenario {name!r} is not shipped yet")
@@ -354,7 +357,7 @@ def test_template_reproduces_the_course_simulator(name):
 
 
 def test_tool_jacobian_matches_the_spec_assembly():
-    """The model's tool Jacobian equals SPEC §5's assembly from bJe (the one used above)."""
+    """The model's tool Jacobian equals docs/tasks.md's assembly from bJe (the one used above)."""
     model = robots.load("dexrov")
     rng = np.random.default_rng(7)
     for _ in range(5):
