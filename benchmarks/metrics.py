@@ -7,8 +7,9 @@ Definitions:
 
 * **success**: every criterion of the scenario passes (same criteria for every solver).
 * **time to finish action** ``a``: the mission time at which ``a``'s trigger held (NaN if never).
-* **final errors**: each task's logged error at the last step at which the task belonged to
-  the current action (``final_e_<task>``; for the last action, the end of the run).
+* **final values**: each task's logged value (``value_<task>``: altitude, tilt, distance, …)
+  at the last step at which the task belonged to
+  the current action (``final_value_<task>``; for the last action, the end of the run).
 * **clearance margin**: with a ``minimum_altitude`` task, the smallest ``clearance − h_min`` over
   the steps whose action contains that task, counted from the first step where the clearance
   reached ``h_min`` (a start below ``h_min`` is not a violation); if it never reached ``h_min``,
@@ -21,6 +22,8 @@ Definitions:
   ``jump_steady_max`` over all others; ``jump_max_at_s`` is the time of the largest one.
 * **peak velocities**: ``max ‖v‖₂`` (m/s), ``max ‖ω‖₂`` (rad/s) of the vehicle command, and the
   largest joint rate ``max |q̇_i|`` (rad/s).
+* **fallbacks**: levels, over the run, that the solver answered by a fallback
+  (``Solution.fallbacks``).
 * **time per control step** (µs): median, 95th percentile and maximum of the logged
   ``step_time`` (kinematics + task assembly + solve) and ``solve_time`` (solver calls only).
 """
@@ -32,8 +35,8 @@ import re
 import warnings
 
 import numpy as np
+from hqp.scenarios import schema
 
-VEHICLE = ("vx", "vy", "vz", "wx", "wy", "wz")
 #: Shift of the shifted geometric mean of per-step times (µs), as qpbenchmark uses a shift.
 SGM_SHIFT_US = 10.0
 
@@ -43,10 +46,8 @@ def slug(text: str) -> str:
 
 
 def command_matrix(traj) -> np.ndarray:
-    cols = traj.columns
-    n_arm = sum(1 for k in cols if re.fullmatch(r"qdot\d+", k))
-    names = [f"qdot{i + 1}" for i in range(n_arm)] + list(VEHICLE)
-    return np.column_stack([cols[k] for k in names]) if cols["t"].size else np.zeros((0, 13))
+    """The logged commands ``ẏ = [q̇; v; ω]``, one row per step."""
+    return schema.command_matrix(traj.columns)
 
 
 def switch_times(traj) -> list[float]:
@@ -91,18 +92,18 @@ def _min_altitude_tasks(scenario) -> list[str]:
     return [n for n, (kind, _) in scenario.tasks.items() if kind == "minimum_altitude"]
 
 
-def final_errors(traj, scenario) -> dict:
-    """``final_e_<task>``: the task's error at the last step its action was current."""
+def final_values(traj, scenario) -> dict:
+    """``final_value_<task>``: the task's value at the last step its action was current."""
     cols = traj.columns
     action = cols["action"].astype(int)
     out = {}
     for name in scenario.tasks:
-        e = cols.get(f"e_{name}")
+        e = cols.get(schema.task_value(name))
         if e is None or not e.size:
             continue
         member = np.array([name in a.tasks for a in scenario.actions])
         idx = np.flatnonzero(member[action] & np.isfinite(e))
-        out[f"final_e_{name}"] = float(e[idx[-1]]) if idx.size else math.nan
+        out[f"final_value_{name}"] = float(e[idx[-1]]) if idx.size else math.nan
     return out
 
 
@@ -162,7 +163,7 @@ def run_metrics(traj, scenario) -> dict:
     for i, action in enumerate(scenario.actions):
         done = traj.completed_at[i] if i < len(traj.completed_at) else math.nan
         row[f"t_done_{slug(action.name)}"] = float(done)
-    row.update(final_errors(traj, scenario))
+    row.update(final_values(traj, scenario))
     clearance = cols["clearance"]
     finite = clearance[np.isfinite(clearance)]
     row["min_clearance"] = float(np.min(finite)) if finite.size else math.nan
@@ -185,6 +186,7 @@ def run_metrics(traj, scenario) -> dict:
     row["task_median_us"] = percentiles_us(cols["task_time"])[0]
     qp = cols["qp_calls"]
     row["qp_calls_mean"] = float(np.nanmean(qp)) if qp.size else math.nan
+    row["fallbacks"] = int(np.nansum(cols["fallbacks"])) if "fallbacks" in cols else 0
     return row
 
 

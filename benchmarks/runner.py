@@ -16,19 +16,19 @@ per scenario × solver), ``optimality.csv`` (one row per scenario × solver × l
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import shlex
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from hqp.scenarios import spec
+from hqp.scenarios.solvers import parse
 
-from . import machine, metrics, optimality, solvers, timing
+from . import machine, metrics, optimality, report, results, solvers, timing
+from .results import BASE_COLUMNS, BenchResult, Record
+from .stats import best_cascade
 
 #: Optimality sampling stride (every k-th step) in --quick and in full mode.
 QUICK_OPT_EVERY = 10
@@ -39,97 +39,8 @@ WARMUP_S = 0.05
 QUICK_STACKS = 60
 FULL_STACKS = 300
 
-BASE_COLUMNS = [
-    "scenario",
-    "solver",
-    "method",
-    "backend",
-    "mode",
-    "horizon_s",
-    "error",
-    "failed_at_s",
-    "success",
-    "criteria_passed",
-    "steps",
-    "simulated_s",
-    "actions_completed",
-    "mission_complete",
-    "time_to_complete_s",
-    "min_clearance",
-    "clearance_margin",
-    "joint_margin",
-    "max_tilt",
-    "jump_max",
-    "jump_max_at_s",
-    "jump_transition_max",
-    "jump_steady_max",
-    "peak_linear",
-    "peak_angular",
-    "peak_joint",
-    "step_median_us",
-    "step_p95_us",
-    "step_max_us",
-    "solve_median_us",
-    "solve_p95_us",
-    "solve_max_us",
-    "kinematics_median_us",
-    "task_median_us",
-    "qp_calls_mean",
-    "hierarchy_rows",
-    "hierarchy_levels",
-    "opt_reference",
-    "opt_every",
-    "opt_sampled",
-    "opt_skipped_transition",
-    "opt_ref_failures",
-    "opt_ref_fallback",
-    "opt_lex_optimal_pct",
-    "opt_exact_pct",
-    "opt_traded",
-    "opt_first_level",
-    "opt_first_gap_mean",
-    "opt_first_gap_max",
-    "opt_ref_worse",
-    "wall_s",
-]
-DYNAMIC_PREFIXES = ("crit_", "pass_", "t_done_", "final_e_", "gap_")
-
-
-@dataclass
-class Record:
-    """One (scenario, solver) run: its tidy row, per-level gaps and per-step times."""
-
-    scenario: str
-    solver: str
-    row: dict
-    per_level: list[dict] = field(default_factory=list)
-    step_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    solve_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
-
-
-@dataclass
-class BenchResult:
-    out: Path
-    command: str
-    quick: bool
-    scenarios: list  # Scenario objects, in run order
-    solvers: list[str]
-    skipped_backends: dict[str, str]
-    skipped_scenarios: dict[str, str]
-    records: list[Record]
-    machine_start: dict
-    load_end: str
-    opt_every: int
-    largest: dict = field(default_factory=dict)
-    breakdown: dict = field(default_factory=dict)
-    daqp: dict = field(default_factory=dict)
-    agreement: dict = field(default_factory=dict)
-    comparison_figures: dict = field(default_factory=dict)
-    wall_s: float = 0.0
-
-    @property
-    def rows(self) -> list[dict]:
-        return [r.row for r in self.records]
+#: Re-exported for callers of the runner: the tables' definitions live in :mod:`.results`.
+__all__ = ["BASE_COLUMNS", "BenchResult", "Record", "best_cascade", "run_bench", "write_outputs"]
 
 
 def resolve_scenarios(names) -> tuple[list, dict[str, str]]:
@@ -329,8 +240,8 @@ def _run_one(sc, name, horizon, quick, every, bar):
     base = {
         "scenario": sc.name,
         "solver": name,
-        "method": "icat" if name == "icat" else "cascade",
-        "backend": solvers.backend_of(name) or "",
+        "method": parse(name).method,
+        "backend": parse(name).backend or "",
         "mode": "quick" if quick else "full",
         "horizon_s": horizon,
         "error": "",
@@ -389,19 +300,6 @@ def _sample_stacks(traj, sc, n: int) -> list:
     return [traj.steps[int(i)].levels for i in pick if traj.steps[int(i)].levels]
 
 
-def best_cascade(records: list[Record], scenario: str) -> str | None:
-    """The cascade solver to compare with iCAT in ``scenario``: passing first, then fastest."""
-    rows = [
-        r.row
-        for r in records
-        if r.scenario == scenario and r.row["method"] == "cascade" and not r.row["error"]
-    ]
-    if not rows:
-        return None
-    rows.sort(key=lambda r: (not r.get("success", False), r.get("step_median_us", math.inf)))
-    return rows[0]["solver"]
-
-
 def _comparison_figure(sc, trajs, result):
     from hqp.scenarios.plots import plot_comparison, slug
 
@@ -422,75 +320,7 @@ def _comparison_figure(sc, trajs, result):
 
 
 # -- outputs --------------------------------------------------------------------------------------
-def result_columns(rows: list[dict]) -> list[str]:
-    keys = {k for row in rows for k in row}
-    columns = [c for c in BASE_COLUMNS if c in keys or c in ("scenario", "solver", "error")]
-    for prefix in DYNAMIC_PREFIXES:
-        columns += sorted(
-            (k for k in keys if k.startswith(prefix) and k not in columns), key=_column_order
-        )
-    columns += sorted(keys - set(columns))
-    return columns
-
-
-def _column_order(key: str):
-    """Group ``gap_<level>_mean/max`` by level (``norm`` last), mean before max."""
-    if key.startswith("gap_"):
-        level, _, stat = key[4:].rpartition("_")
-        number = int(level[1:]) if level[1:].isdigit() else 10**6
-        return (number, level, stat != "mean")
-    return (0, key, False)
-
-
-def _cell(value):
-    if isinstance(value, bool) or value is None:
-        return "" if value is None else str(value).lower()
-    if isinstance(value, float | np.floating):
-        return "" if math.isnan(value) else f"{float(value):.9g}"
-    return value
-
-
-def write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=columns, restval="", extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: _cell(v) for k, v in row.items()})
-
-
 def write_outputs(result: BenchResult, plots: bool = True) -> None:
-    from . import report
-
-    out = result.out
-    rows = result.rows
-    write_csv(out / "results.csv", rows, result_columns(rows))
-    per_level = [p for r in result.records for p in r.per_level]
-    level_columns = ["scenario", "solver", "level", "tasks", "n", "mean", "max", "min"]
-    level_columns += ["meaningful", "first", "residual_mean", "ref_residual_mean"]
-    write_csv(out / "optimality.csv", per_level, level_columns)
-    summary = {
-        "command": result.command,
-        "mode": "quick" if result.quick else "full",
-        "wall_s": result.wall_s,
-        "solvers": result.solvers,
-        "skipped_backends": result.skipped_backends,
-        "skipped_scenarios": result.skipped_scenarios,
-        "scenarios": [sc.name for sc in result.scenarios],
-        "opt_every": result.opt_every,
-        "machine": result.machine_start,
-        "load_average_end": result.load_end,
-        "largest": result.largest,
-        "breakdown": result.breakdown,
-        "daqp_hierarchical": result.daqp,
-        "reference_agreement": result.agreement,
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    report.write(result, plots=plots)
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    return str(value)
+    """The stored results (:func:`results.write`), then ``report.md`` rendered from them."""
+    results.write(result)
+    report.render_report(result.out, plots=plots)

@@ -1,7 +1,8 @@
 """The solvers a benchmark compares: names, validation, probing and the optimality reference.
 
-Solver names are ``icat`` and ``cascade:<backend>`` (qpsolvers backend names; ``cascade`` alone
-means ``cascade:quadprog`` and ``proxsuite`` is accepted for ``proxqp``). The default set is iCAT
+Solver names are those of :mod:`hqp.scenarios.solvers` (``icat``, ``cascade[:<backend>]``,
+``cascade-exact[:<backend>]``; ``cascade`` alone means ``cascade:quadprog`` and ``proxsuite`` is
+accepted for ``proxqp``). The default set is iCAT
 plus the cascade on every installed backend among :data:`hqp.backends.PREFERRED_BACKENDS`, plus
 any other installed qpsolvers backend that solves the probe hierarchy of :func:`probe_backend`.
 """
@@ -11,9 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from hqp.scenarios.solvers import parse
 
 import hqp
-from hqp.backends import ALIASES, PREFERRED_BACKENDS
+from hqp.backends import PREFERRED_BACKENDS
+from hqp.protocol import HierarchySolver
 
 
 class BenchError(hqp.HqpError, ValueError):
@@ -29,25 +32,21 @@ PROBE_TOL = 1e-6
 
 
 def canonical(name: str) -> str:
-    """Canonical solver name; :class:`UnknownSolverError` (listing the valid ones) otherwise."""
-    text = str(name).strip()
-    if text == "icat":
-        return "icat"
-    if text in ("cascade", "cascade-exact"):
-        text += ":quadprog"
-    kind, sep, backend = text.partition(":")
-    if sep and kind in ("cascade", "cascade-exact"):
-        backend = ALIASES.get(backend, backend)
-        if backend in hqp.available_backends():
-            return f"{kind}:{backend}"
+    """Canonical solver name (:func:`hqp.scenarios.solvers.parse`, the one parser of solver
+    names); :class:`UnknownSolverError` listing the valid ones otherwise."""
+    try:
+        return parse(name).label
+    except hqp.UnknownBackendError as exc:
+        backend = str(name).partition(":")[2]
         raise UnknownSolverError(
             f"unknown solver {name!r}: QP backend {backend!r} is not installed; "
             f"valid solvers: {', '.join(valid_names())}"
-        )
-    raise UnknownSolverError(
-        f"unknown solver {name!r}; valid solvers: {', '.join(valid_names())} "
-        "(icat, cascade:<backend> or cascade-exact:<backend> with an installed qpsolvers backend)"
-    )
+        ) from exc
+    except hqp.HqpError as exc:
+        raise UnknownSolverError(
+            f"unknown solver {name!r}; valid solvers: {', '.join(valid_names())} (icat, "
+            "cascade:<backend> or cascade-exact:<backend> with an installed qpsolvers backend)"
+        ) from exc
 
 
 def valid_names() -> list[str]:
@@ -55,20 +54,18 @@ def valid_names() -> list[str]:
     return ["icat"] + [f"{k}:{b}" for k in ("cascade", "cascade-exact") for b in backends]
 
 
-def make(name: str):
-    """A fresh solver object for a canonical name, as missions build it (the damped cascade
-    for ``cascade:``, see :data:`scenarios.simulator.MISSION_DAMPING`)."""
-    from hqp.scenarios.simulator import make_solver
-
-    return make_solver(canonical(name))
+def make(name: str) -> HierarchySolver:
+    """A fresh solver object for a solver name, as missions build it (the damped cascade for
+    ``cascade:``, see :data:`hqp.scenarios.solvers.MISSION_DAMPING`)."""
+    return parse(canonical(name)).make()
 
 
 def backend_of(name: str) -> str | None:
-    return name.split(":", 1)[1] if is_cascade(name) else None
+    return parse(name).backend
 
 
 def is_cascade(name: str) -> bool:
-    return name.startswith(("cascade:", "cascade-exact:"))
+    return parse(name).method == "cascade"
 
 
 # -- probe ----------------------------------------------------------------------------------------

@@ -4,10 +4,12 @@ The stacks are the defining hierarchies of steps sampled (outside transitions) f
 the largest exercise hierarchy. Each stack is solved ``repeats`` times per method and the fastest
 repetition kept (the machine is shared; the minimum is the least noisy estimate of the cost).
 
-* **Per-level breakdown** (cascade): the same sequence as :meth:`hqp.CascadeQP.solve` — stack
-  the levels, solve each level (closed form or one backend QP), the final minimum-norm level,
-  and the slack bookkeeping ("other") — timed piece by piece. iCAT: one ``icat_task`` call per
-  level and the damping task.
+* **Per-level breakdown**: the solvers time themselves (:mod:`hqp.protocol`):
+  ``Solution.level_times`` holds one wall time per level and, last, the minimum-norm level
+  (the cascade's final level, iCAT's damping task); ``Solution.active_sets`` the active rows
+  of each level. *other* is the rest of the ``solve`` call (validating, stacking, slack
+  bookkeeping). Nothing here re-runs a solver's loop; a solver that does not report level
+  times leaves them NaN.
 * **DAQP hierarchical**: ``daqp.solve(None, None, A, bupper, blower, sense, break_points)``
   with every row soft (``sense = 8``), bounds ``±1e30`` for free sides and ``break_points`` the
   cumulative row count of each level, i.e. DAQP's own lexicographic LDP solver on the same
@@ -23,60 +25,11 @@ from collections import defaultdict
 
 import numpy as np
 
-import hqp
 from hqp import hierarchy
 
 from .optimality import meaningful, squared_residuals, unified_index
 
 DAQP_INF = 1e30
-
-
-def _cascade_pieces(solver: hqp.CascadeQP, levels) -> tuple[float, list[float], float, float]:
-    from hqp.cascade import _Run  # the cascade's own level loop, timed piece by piece
-
-    t0 = time.perf_counter()
-    n = hierarchy.validate(levels)
-    stacked = [hierarchy.stack(level) for level in levels]
-    t1 = time.perf_counter()
-    run = _Run(solver, n)
-    per_level = []
-    for k, level in enumerate(stacked, start=1):
-        a = time.perf_counter()
-        run.solve_level(k, level)
-        per_level.append(time.perf_counter() - a)
-    a = time.perf_counter()
-    run.minimise_norm(len(stacked) + 1)
-    t_norm = time.perf_counter() - a
-    a = time.perf_counter()
-    [s.residual(run.x) for s in stacked]
-    t_other = time.perf_counter() - a
-    return t1 - t0, per_level, t_norm, t_other
-
-
-def _icat_pieces(solver: hqp.ICAT, levels) -> tuple[float, list[float], float, float]:
-    from hqp.icat import icat_task
-
-    t0 = time.perf_counter()
-    n = hierarchy.validate(levels)
-    stacked = [hierarchy.stack(level) for level in levels]
-    t1 = time.perf_counter()
-    Q, rho = np.eye(n), np.zeros(n)
-    per_level = []
-    for level in stacked:
-        a = time.perf_counter()
-        lam, thr, eta = level.tasks[0].icat
-        act = np.concatenate([t.activation for t in level.tasks])
-        xdot = np.concatenate([t.reference for t in level.tasks])
-        Q, rho = icat_task(act, level.J, Q, rho, xdot, lam, thr, eta)
-        per_level.append(time.perf_counter() - a)
-    a = time.perf_counter()
-    lam, thr, eta = solver.damping
-    icat_task(np.ones(n), np.eye(n), Q, rho, np.zeros(n), lam, thr, eta)
-    t_norm = time.perf_counter() - a
-    a = time.perf_counter()
-    [s.residual(rho) for s in stacked]
-    t_other = time.perf_counter() - a
-    return t1 - t0, per_level, t_norm, t_other
 
 
 def daqp_problem(levels):
@@ -108,49 +61,77 @@ def _keyed(levels, index):
     return [index.get(level[0].name, k + 1) for k, level in enumerate(levels)]
 
 
+def _timed(solver, levels, repeats: int):
+    """The fastest of ``repeats`` solves: ``(wall_s, solution)``."""
+    best = None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        sol = solver.solve(levels)
+        wall = time.perf_counter() - start
+        if best is None or wall < best[0]:
+            best = (wall, sol)
+    assert best is not None
+    return best
+
+
+def _split(sol, n_levels: int) -> tuple[list[float], float]:
+    """``(per-level s, min-norm s)`` from the solution's own ``level_times`` (NaN if absent)."""
+    times = getattr(sol, "level_times", None)
+    if times is None or len(times) < n_levels:
+        return [math.nan] * n_levels, math.nan
+    norm = float(times[n_levels]) if len(times) > n_levels else math.nan
+    return [float(t) for t in times[:n_levels]], norm
+
+
+def _active_rows(sol, n_levels: int) -> list[float]:
+    sets = getattr(sol, "active_sets", None)
+    if sets is None or len(sets) < n_levels:
+        return [math.nan] * n_levels
+    return [float(np.size(np.flatnonzero(np.asarray(a)))) if np.asarray(a).dtype == bool
+            else float(np.size(a)) for a in sets[:n_levels]]  # fmt: skip
+
+
+def _method_times(solver, stacks, index, repeats: int) -> dict:
+    totals, norms, others = [], [], []
+    per_key, active = defaultdict(list), defaultdict(list)
+    failures = 0
+    for levels in stacks:
+        try:
+            wall, sol = _timed(solver, levels, repeats)
+        except Exception:  # a failing stack is counted, never fatal
+            failures += 1
+            continue
+        level_t, norm_t = _split(sol, len(levels))
+        totals.append(wall)
+        norms.append(norm_t)
+        others.append(wall - sum(level_t) - norm_t)
+        for key, t, rows in zip(_keyed(levels, index), level_t, _active_rows(sol, len(levels)),
+                                strict=True):  # fmt: skip
+            per_key[key].append(t)
+            active[key].append(rows)
+    return {
+        "total_us": _median_us(totals),
+        "total_p95_us": _pct_us(totals, 95),
+        "norm_us": _median_us(norms),
+        "other_us": _median_us(others),
+        "level_us": {k: _median_us(v) for k, v in per_key.items()},
+        "active_rows": {k: _median(v) for k, v in active.items()},
+        "failures": failures,
+    }
+
+
 def breakdown(stacks, solver_names, make, scenario, repeats: int = 3) -> dict:
     """Per-method timing of ``stacks`` (lists of levels); see the module docstring.
 
-    Returns ``{"methods": {name: {...}}, "levels": [keys], "n": len(stacks)}`` where each method
-    has ``total_us`` (median of the solver's own ``solve`` call), ``stack_us``, ``norm_us``,
-    ``other_us`` and ``level_us`` (key → median µs of that level, over the stacks holding it).
+    Returns ``{"methods": {name: {...}}, "levels": [keys], "n": len(stacks), "repeats": r}``
+    where each method has ``total_us`` (median of the whole ``solve`` call), ``norm_us``,
+    ``other_us``, ``level_us`` (key → median µs of that level, over the stacks holding it) and
+    ``active_rows`` (key → median active rows).
     """
     index = unified_index(scenario)
-    out = {"methods": {}, "n": len(stacks)}
-    keys_seen = []
-    for name in solver_names:
-        solver = make(name)
-        pieces = _icat_pieces if isinstance(solver, hqp.ICAT) else _cascade_pieces
-        totals, stack_t, norm_t, other_t = [], [], [], []
-        per_key = defaultdict(list)
-        failures = 0
-        for levels in stacks:
-            try:
-                best_total = min(_timed_solve(solver, levels) for _ in range(repeats))
-                runs = [pieces(solver, levels) for _ in range(repeats)]
-            except Exception:
-                failures += 1
-                continue
-            totals.append(best_total)
-            best = min(runs, key=lambda r: r[0] + sum(r[1]) + r[2] + r[3])
-            stack_t.append(best[0])
-            norm_t.append(best[2])
-            other_t.append(best[3])
-            for key, t in zip(_keyed(levels, index), best[1], strict=True):
-                per_key[key].append(t)
-                if key not in keys_seen:
-                    keys_seen.append(key)
-        out["methods"][name] = {
-            "total_us": _median_us(totals),
-            "total_p95_us": _pct_us(totals, 95),
-            "stack_us": _median_us(stack_t),
-            "norm_us": _median_us(norm_t),
-            "other_us": _median_us(other_t),
-            "level_us": {k: _median_us(v) for k, v in per_key.items()},
-            "failures": failures,
-        }
-    out["levels"] = sorted(keys_seen)
-    return out
+    methods = {name: _method_times(make(name), stacks, index, repeats) for name in solver_names}
+    keys = sorted({k for m in methods.values() for k in m["level_us"]})
+    return {"methods": methods, "n": len(stacks), "repeats": repeats, "levels": keys}
 
 
 def daqp_yardstick(stacks, reference, repeats: int = 3) -> dict:
@@ -194,15 +175,14 @@ def daqp_yardstick(stacks, reference, repeats: int = 3) -> dict:
     }
 
 
-def _timed_solve(solver, levels) -> float:
-    start = time.perf_counter()
-    solver.solve(levels)
-    return time.perf_counter() - start
-
-
 def _median_us(values) -> float:
     return float(np.median(values) * 1e6) if len(values) else math.nan
 
 
 def _pct_us(values, q) -> float:
     return float(np.percentile(values, q) * 1e6) if len(values) else math.nan
+
+
+def _median(values) -> float:
+    finite = [v for v in values if not math.isnan(v)]
+    return float(np.median(finite)) if finite else math.nan

@@ -76,6 +76,8 @@ class CascadeQP:
             lexicographic answer.
     """
 
+    transitions = "blend"  # hqp.protocol: the two actions' answers blended
+
     def __init__(
         self,
         backend: str = "quadprog",

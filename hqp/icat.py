@@ -94,6 +94,7 @@ class ICAT:
     """
 
     backend = "icat"
+    transitions = "phase"  # hqp.protocol: one hierarchy, activations phased
 
     def __init__(self, damping: tuple[float, float, float] = DAMPING_PARAMS):
         self.damping = damping

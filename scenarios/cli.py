@@ -10,7 +10,7 @@ from pathlib import Path
 import hqp
 
 from . import spec
-from .report import summarize, write_trajectory_csv
+from .report import FORMATS, summarize, trajectory_path, write_trajectory
 
 
 def add_parser(sub) -> None:
@@ -23,6 +23,8 @@ def add_parser(sub) -> None:
     p.add_argument("--plots", action="store_true", help="also write PNG figures")
     p.add_argument("--duration", type=float, help="override the scenario's duration (s)")
     p.add_argument("--quick", action="store_true", help="run the scenario's shortened horizon")
+    fmt_help = "trajectory: csv (with its schema) or parquet (compact, for long runs)"
+    p.add_argument("--format", choices=FORMATS, default="csv", help=fmt_help)
     p.set_defaults(func=_run)
 
 
@@ -46,7 +48,7 @@ def _run(args: argparse.Namespace) -> int:
     traj = sim.run(duration)
     wall = time.perf_counter() - start
     args.out.mkdir(parents=True, exist_ok=True)
-    write_trajectory_csv(traj, args.out / "trajectory.csv")
+    write_trajectory(traj, trajectory_path(args.out, args.format))
     summary = summarize(scenario, args.solver, traj, wall)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     if args.plots:

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import schema
+
 
 @dataclass(frozen=True)
 class Criterion:
@@ -61,7 +63,7 @@ def _select(traj, c: Criterion, column: str) -> np.ndarray:
 
 
 def _task_column(traj, c: Criterion) -> str:
-    return f"e_{c.task}"
+    return schema.task_value(c.task)
 
 
 def final_error(traj, c):
@@ -138,9 +140,7 @@ def tool_position_spread(traj, c):
 def joint_travel(traj, c):
     """Largest change of any joint from its value at the selection's first step (rad)."""
     m = _mask(traj, c)
-    names = sorted(
-        (k for k in traj.columns if k[1:].isdigit() and k[0] == "q"), key=lambda k: int(k[1:])
-    )
+    names = schema.joints(schema.arm_joints(traj.columns))
     q = np.column_stack([traj.columns[k][m] for k in names])
     return np.max(np.abs(q - q[0])) if q.size else np.nan
 
@@ -177,11 +177,7 @@ def final_horizontal_error(traj, c):
 
 
 def _command(traj) -> np.ndarray:
-    names = sorted(
-        (k for k in traj.columns if k.startswith("qdot") and k[4:].isdigit()),
-        key=lambda k: int(k[4:]),
-    ) + ["vx", "vy", "vz", "wx", "wy", "wz"]
-    return np.column_stack([traj.columns[k] for k in names])
+    return schema.command_matrix(traj.columns)
 
 
 def max_command_jump(traj, c):

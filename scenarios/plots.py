@@ -19,6 +19,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from . import schema  # noqa: E402
+
 #: Background colours of the actions (cycled), light enough to keep lines readable.
 ACTION_COLOURS = ("#e8f0fb", "#fdf1e3", "#e9f6ea", "#f7e8f3", "#f0f0f0", "#fbf8dc")
 #: Line colours of 3-vectors (x, y, z), as in the seed report's plots.
@@ -42,19 +44,20 @@ def _col(traj, name) -> np.ndarray | None:
 
 
 def _n_arm(traj) -> int:
-    return sum(1 for k in traj.columns if re.fullmatch(r"qdot\d+", k))
+    return schema.arm_joints(traj.columns)
 
 
 def _arm_moves(traj, tol: float = 1e-9) -> bool:
     """Whether any joint rate exceeds ``tol`` (exercises without arm tasks leave it at rest)."""
     rates = [
-        np.nanmax(np.abs(_col(traj, f"qdot{k + 1}")), initial=0.0) for k in range(_n_arm(traj))
+        np.nanmax(np.abs(_col(traj, name)), initial=0.0)
+        for name in schema.joint_rates(_n_arm(traj))
     ]
     return bool(rates) and max(rates) > tol
 
 
 def _task_names(traj) -> list[str]:
-    return [k[2:] for k in traj.columns if k.startswith("a_")]
+    return schema.tasks(traj.columns)
 
 
 def _task_kinds(scenario) -> dict[str, str]:
@@ -173,8 +176,8 @@ def _panel_angular(ax, traj, scenario):
 def _panel_joints(ax, traj, scenario):
     t = traj.columns["t"]
     cmap = plt.get_cmap("tab10")
-    for k in range(_n_arm(traj)):
-        ax.plot(t, _col(traj, f"qdot{k + 1}"), color=cmap(k), label=rf"$\dot q_{k + 1}$", lw=1.0)
+    for k, name in enumerate(schema.joint_rates(_n_arm(traj))):
+        ax.plot(t, _col(traj, name), color=cmap(k), label=rf"$\dot q_{k + 1}$", lw=1.0)
     ax.set_ylabel("arm joint\nvelocity (rad/s)")
 
 
@@ -203,7 +206,7 @@ def _panel_activations(ax, traj, scenario):
     t = traj.columns["t"]
     cmap = plt.get_cmap("tab10")
     for k, name in enumerate(_task_names(traj)):
-        ax.plot(t, _col(traj, f"a_{name}"), color=cmap(k % 10), label=name, lw=1.2)
+        ax.plot(t, _col(traj, schema.activation(name)), color=cmap(k % 10), label=name, lw=1.2)
     ax.set_ylim(-0.05, 1.1)
     ax.set_ylabel("activation")
 
@@ -219,12 +222,12 @@ def _panel_errors(ax, traj, scenario):
     t = traj.columns["t"]
     cmap = plt.get_cmap("tab10")
     for k, name in enumerate(_task_names(traj)):
-        e = _col(traj, f"e_{name}")
+        e = _col(traj, schema.task_value(name))
         if e is None or not np.any(np.isfinite(e)):
             continue
         ax.plot(t, np.abs(e), color=cmap(k % 10), label=name, lw=1.2)
     ax.set_yscale("symlog", linthresh=1e-3)
-    ax.set_ylabel("task error |e|")
+    ax.set_ylabel("task value |v|")
 
 
 def _panel_position(ax, traj, scenario):

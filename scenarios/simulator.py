@@ -13,20 +13,18 @@ from dataclasses import dataclass, field
 import hqp.robots as robots
 import numpy as np
 
-import hqp
-
+from . import schema
 from .controller import Controller
 from .mission import Mission
+from .solvers import MISSION_DAMPING, make_solver  # noqa: F401 (re-exported)
 from .spec import Scenario
 from .tasks import Context, make_task
-
-STATE_COLUMNS = ["t", "x", "y", "z", "roll", "pitch", "yaw"]
-VEHICLE_COLUMNS = ["vx", "vy", "vz", "wx", "wy", "wz"]
 
 
 @dataclass
 class Trajectory:
-    """A run's log: one entry per control step in each column, plus the mission outcome."""
+    """A run's log: one entry per control step in each column (:mod:`.schema`), plus the
+    mission outcome. ``columns["action"]`` holds action indices into ``action_names``."""
 
     columns: dict[str, np.ndarray]
     action_names: list[str]
@@ -35,31 +33,14 @@ class Trajectory:
     complete: bool
     steps: list = field(default_factory=list)  # per-step StepResult, when kept
     transition_time: float = 0.0  # s, the mission's action transition time (for criteria)
+    task_kinds: dict[str, str] = field(default_factory=dict)  # task name -> task type
 
     def column_names(self) -> list[str]:
         return list(self.columns)
 
-
-#: Damping μ of the cascaded QP in missions (see :class:`hqp.CascadeQP`): equality levels
-#: minimise ``‖w‖² + μ‖Δẏ‖²``, capping the gain from a task rate to ẏ at 1/(2√μ) ≈ 16 near a
-#: singularity, as iCAT's regularisation does. Without it the cascade follows an unreachable
-#: tool goal into the arm's singularity (q5-4-no-distance: joint rates ~10³ rad/s) and
-#: chatters when a joint limit leaves the tool task a singular arm (q7).
-MISSION_DAMPING = 1e-3
-
-
-def make_solver(name: str):
-    """``icat``, ``cascade[:BACKEND]`` (damped, default backend quadprog), or
-    ``cascade-exact[:BACKEND]`` (no damping: the exact lexicographic answer at every step)."""
-    if name == "icat":
-        return hqp.ICAT()
-    kind, _, backend = name.partition(":")
-    if kind in ("cascade", "cascade-exact"):
-        damping = MISSION_DAMPING if kind == "cascade" else 0.0
-        return hqp.CascadeQP(backend=backend or "quadprog", damping=damping)
-    raise hqp.ConfigurationError(
-        f"unknown solver {name!r}; use icat, cascade[:BACKEND] or cascade-exact[:BACKEND]"
-    )
+    def column_schema(self) -> list[schema.Column]:
+        """The columns' names, units and kinds (:func:`schema.trajectory_columns`)."""
+        return schema.trajectory_columns(schema.arm_joints(self.columns), self.task_kinds)
 
 
 class Simulation:
@@ -88,16 +69,17 @@ class Simulation:
         sc, model = self.scenario, self.model
         duration = sc.duration if duration is None else duration
         n_steps = int(round(duration / sc.dt))
-        eta = sc.eta0.copy()
+        pose = sc.eta0.copy()  # η = [x y z roll pitch yaw], docs/conventions.md
         q = (model.q0 if sc.q0 is None else sc.q0).copy()
-        log = _Log(n_steps, model.n_arm, list(self.tasks))
+        task_kinds = {name: kind for name, (kind, _) in sc.tasks.items()}
+        log = _Log(n_steps, schema.trajectory_columns(model.n_arm, task_kinds))
         steps = []
         for i in range(n_steps):
             t = i * sc.dt
             # The simulated sensor is the world, not the controller: it stays outside the timing.
-            altitude = self._altitude(eta)
+            altitude = self._altitude(pose)
             start = time.perf_counter()
-            kin = model.kinematics(eta, q)
+            kin = model.kinematics(pose, q)
             ctx = Context(t=t, kin=kin, model=model, altitude=altitude)
             kin_time = time.perf_counter() - start
             disturbance = self._disturbance(t, kin)
@@ -106,11 +88,13 @@ class Simulation:
             applied = result.command.copy()
             if disturbance is not None:
                 applied[model.n_arm :] += disturbance
-            log.record(i, t, eta, q, kin, ctx, result, self, kin_time, step_time, disturbance)
+            row = self._row(t, pose, q, kin, ctx, result, disturbance)
+            row.update(kinematics_time=kin_time, step_time=step_time)
+            log.record(i, row)
             if keep_steps:
                 steps.append(result)
-            eta, q = model.integrate(eta, q, applied, sc.dt, method=sc.integration)
-            self.mission.update(t + sc.dt, result.errors)
+            pose, q = model.integrate(pose, q, applied, sc.dt, method=sc.integration)
+            self.mission.update(t + sc.dt, result.values)
             if progress is not None:
                 progress(1)
             if self.mission.complete:
@@ -124,13 +108,39 @@ class Simulation:
             complete=self.mission.complete,
             steps=steps,
             transition_time=self.mission.transition_time,
+            task_kinds=task_kinds,
         )
 
-    def _altitude(self, eta: np.ndarray) -> float:
+    def _row(self, t, pose, q, kin, ctx, result, disturbance) -> dict[str, float]:
+        """The logged values of one step, by schema column (timings of the step aside)."""
+        n_arm, model = self.model.n_arm, self.model
+        row: dict[str, float] = {schema.TIME: t, schema.ACTION: self.mission.index}
+        row.update(zip(schema.POSE, pose, strict=True))
+        row.update(zip(schema.joints(n_arm), q, strict=True))
+        row.update(zip(schema.command(n_arm), result.command, strict=True))
+        world = kin.wRv @ disturbance[:3] if disturbance is not None else np.zeros(3)
+        row.update(zip(schema.DISTURBANCE, world, strict=True))
+        row.update(zip(schema.TOOL, kin.wTt[:3, 3], strict=True))
+        row.update(
+            altitude=ctx.altitude,
+            clearance=self.seafloor.clearance(kin.wTv[:3, 3]),
+            tilt=float(np.arccos(np.clip(kin.wRv[2, 2], -1.0, 1.0))),
+            manipulability=kin.manipulability,
+            joint_margin=float(np.min(np.minimum(q - model.jlmin, model.jlmax - q))),
+            task_time=result.task_time,
+            solve_time=result.solve_time,
+            qp_calls=sum(getattr(s, "qp_calls", 0) for s in result.solutions),
+            fallbacks=sum(len(getattr(s, "fallbacks", None) or ()) for s in result.solutions),
+        )
+        row.update((schema.activation(n), v) for n, v in result.activations.items())
+        row.update((schema.task_value(n), v) for n, v in result.values.items())
+        return row
+
+    def _altitude(self, pose: np.ndarray) -> float:
         """The sensor's projected altitude a (inf without a sensor or without a hit)."""
         if self.sensor is None:
             return np.inf
-        return self.sensor.measure(robots.pose_from_eta(eta))[1]
+        return self.sensor.measure(robots.pose_from_eta(pose))[1]
 
     def _disturbance(self, t: float, kin) -> np.ndarray | None:
         """The Q10 disturbance: a world-frame linear velocity rotated into <v>."""
@@ -141,58 +151,14 @@ class Simulation:
 
 
 class _Log:
-    """Preallocated columns, filled one step at a time."""
+    """Preallocated columns of the schema, filled one step at a time."""
 
-    def __init__(self, n: int, n_arm: int, task_names: list[str]):
-        names = (
-            STATE_COLUMNS
-            + [f"q{i + 1}" for i in range(n_arm)]
-            + [f"qdot{i + 1}" for i in range(n_arm)]
-            + VEHICLE_COLUMNS
-            + ["dvx", "dvy", "dvz", "altitude", "clearance", "tilt", "action"]
-            + ["tool_x", "tool_y", "tool_z", "manipulability", "joint_margin"]
-            + [f"a_{n}" for n in task_names]
-            + [f"e_{n}" for n in task_names]
-            + ["kinematics_time", "task_time", "solve_time", "step_time", "qp_calls"]
-        )
-        self.columns = {name: np.full(n, np.nan) for name in names}
-        self.n_arm = n_arm
-        self.task_names = task_names
+    def __init__(self, n: int, columns: list[schema.Column]):
+        self.columns = {col.name: np.full(n, np.nan) for col in columns}
 
-    def record(self, i, t, eta, q, kin, ctx, result, sim, kin_time, step_time, disturbance):
-        c, n_arm = self.columns, self.n_arm
-        row = {"t": t, "action": sim.mission.index}
-        row.update(zip(STATE_COLUMNS[1:], eta, strict=True))
-        row.update((f"q{k + 1}", v) for k, v in enumerate(q))
-        row.update((f"qdot{k + 1}", v) for k, v in enumerate(result.command[:n_arm]))
-        row.update(zip(VEHICLE_COLUMNS, result.command[n_arm:], strict=True))
-        if disturbance is not None:
-            world = kin.wRv @ disturbance[:3]
-            row.update(dvx=world[0], dvy=world[1], dvz=world[2])
-        else:
-            row.update(dvx=0.0, dvy=0.0, dvz=0.0)
-        p = kin.wTv[:3, 3]
-        tilt = float(np.arccos(np.clip(kin.wRv[2, 2], -1.0, 1.0)))
-        tool = kin.wTt[:3, 3]
-        row.update(
-            altitude=ctx.altitude,
-            clearance=sim.seafloor.clearance(p),
-            tilt=tilt,
-            tool_x=tool[0],
-            tool_y=tool[1],
-            tool_z=tool[2],
-            manipulability=kin.manipulability,
-            joint_margin=float(np.min(np.minimum(q - sim.model.jlmin, sim.model.jlmax - q))),
-            kinematics_time=kin_time,
-            task_time=result.task_time,
-            solve_time=result.solve_time,
-            step_time=step_time,
-            qp_calls=sum(getattr(s, "qp_calls", 0) for s in result.solutions),
-        )
-        row.update((f"a_{n}", v) for n, v in result.activations.items())
-        row.update((f"e_{n}", v) for n, v in result.errors.items())
+    def record(self, i: int, row: dict[str, float]) -> None:
         for key, value in row.items():
-            c[key][i] = value
+            self.columns[key][i] = value
 
     def truncate(self, n: int) -> None:
         self.columns = {k: v[:n] for k, v in self.columns.items()}

@@ -64,7 +64,7 @@ REQUIRED_COLUMNS = [
     "crit_first_action_done",
     "pass_level",
     "t_done_navigation",
-    "final_e_vehicle_position",
+    "final_value_vehicle_position",
     "gap_L2_mean",
     "gap_L2_max",
 ]
