@@ -197,18 +197,33 @@ def evaluate_run(traj, scenario, reference, every: int = 1) -> tuple[dict, list[
     summary["opt_ref_fallback"] = fallbacks
     if not records:
         return summary, []
+    summary.update(_verdicts(records))
+    per_level = _per_level(records, scenario)
+    for p in per_level:
+        summary[f"gap_{p['level']}_mean"] = p["mean"]
+        summary[f"gap_{p['level']}_max"] = p["max"]
+    return summary, per_level
+
+
+def _verdicts(records: list[StepGap]) -> dict:
+    """The run's lexicographic verdicts: lex-optimal share, trades, first non-optimal level."""
     kinds = Counter(r.kind for r in records)
     worse = [r for r in records if r.kind == "worse"]
-    summary["opt_lex_optimal_pct"] = 100.0 * (len(records) - len(worse)) / len(records)
-    summary["opt_exact_pct"] = 100.0 * kinds["equal"] / len(records)
-    summary["opt_traded"] = kinds["traded"]
     firsts = Counter(str(r.first_key) for r in worse)
-    summary["opt_first_level"] = firsts.most_common(1)[0][0] if firsts else ""
     fg = np.array([r.first_gap for r in worse]) if worse else np.zeros(0)
-    summary["opt_first_gap_mean"] = float(fg.mean()) if fg.size else 0.0
-    summary["opt_first_gap_max"] = float(fg.max()) if fg.size else 0.0
-    summary["opt_ref_worse"] = kinds["better"]
+    return {
+        "opt_lex_optimal_pct": 100.0 * (len(records) - len(worse)) / len(records),
+        "opt_exact_pct": 100.0 * kinds["equal"] / len(records),
+        "opt_traded": kinds["traded"],
+        "opt_first_level": firsts.most_common(1)[0][0] if firsts else "",
+        "opt_first_gap_mean": float(fg.mean()) if fg.size else 0.0,
+        "opt_first_gap_max": float(fg.max()) if fg.size else 0.0,
+        "opt_ref_worse": kinds["better"],
+    }
 
+
+def _per_level(records: list[StepGap], scenario) -> list[dict]:
+    """One row per level key (unified index, then the norm): gap statistics over the run."""
     per_key: dict = {}
     for r in records:
         for pos, key in enumerate(r.keys):
@@ -218,16 +233,13 @@ def evaluate_run(traj, scenario, reference, every: int = 1) -> tuple[dict, list[
             d["rr"].append(r.ref_residuals[pos])
             d["m"] += meaningful(r.gaps[pos], r.ref_residuals[pos])
             d["first"] += r.first == pos
-    per_level = []
+    out = []
     for key in sorted(per_key, key=lambda k: (k == NORM_KEY, k if k != NORM_KEY else 0)):
         d = per_key[key]
         g = np.asarray(d["g"])
-        name = "norm" if key == NORM_KEY else f"L{key}"
-        summary[f"gap_{name}_mean"] = float(g.mean())
-        summary[f"gap_{name}_max"] = float(g.max())
-        per_level.append(
+        out.append(
             {
-                "level": name,
+                "level": "norm" if key == NORM_KEY else f"L{key}",
                 "tasks": level_label(scenario, key),
                 "n": int(g.size),
                 "mean": float(g.mean()),
@@ -239,7 +251,7 @@ def evaluate_run(traj, scenario, reference, every: int = 1) -> tuple[dict, list[
                 "ref_residual_mean": float(np.mean(d["rr"])),
             }
         )
-    return summary, per_level
+    return out
 
 
 def reference_agreement(stacks, ref_a, ref_b) -> dict:

@@ -149,7 +149,7 @@ def _column_order(key: str):
     """Group ``gap_<level>_mean/max`` by level (``norm`` last), mean before max."""
     if key.startswith("gap_"):
         level, _, stat = key[4:].rpartition("_")
-        number = int(level[1:]) if level[1:].isdigit() else 10**6
+        number = 10**6 if level == "norm" else int(level.removeprefix("L"))
         return (number, level, stat != "mean")
     return (0, key, False)
 

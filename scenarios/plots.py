@@ -260,36 +260,13 @@ def _decorate(ax, traj, scenario, legend=True, label_actions=False, outside=Fals
 
 
 # -- public API ----------------------------------------------------------------------------------
-def plot_run(traj, scenario, out_dir, label: str = "run") -> list[Path]:
-    """Write the run's figures into ``out_dir`` as ``<figure>_<label>.png``; return the paths.
-
-    Figures: ``velocities`` (vehicle linear, angular, arm joint rates), ``tool`` (tool position
-    in <w>, with the goal when there is a tool task), ``altitude`` (sensor altitude and true
-    clearance vs h_min, when the scenario has an altitude task or the robot a sensor),
-    ``activations`` (task activations over the action phases), ``manipulability``, ``errors``
-    (task errors, log scale) and ``pose`` (vehicle position and attitude).
-    """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tag = slug(label)
-    title = f"{scenario.title or scenario.name} — {label}"
-    paths = []
-    if traj.columns["t"].size == 0:
-        return paths
-    legend = _action_legend(traj, scenario)
-
-    # velocities: the seed's figures 1, 4b, 4c
-    panels = [_panel_linear, _panel_angular]
-    if _n_arm(traj):
-        panels.append(_panel_joints)
-    paths.append(_stack(panels, traj, scenario, title, out_dir / f"velocities_{tag}.png", legend))
-
-    # tool position in <w> (seed figure 4a): one axis per coordinate, goal dashed
+def _tool_figure(traj, scenario, title, path, legend) -> Path:
+    """Tool position in <w> (seed figure 4a): one axis per coordinate, the goal dashed."""
     fig, axes = plt.subplots(3, 1, figsize=(9, 6.5), sharex=True)
     goal = _tool_goal(scenario)
-    for k, (a, c) in enumerate(zip("xyz", XYZ, strict=True)):
-        ax = axes[k]
-        ax.plot(traj.columns["t"], _col(traj, f"tool_{a}"), color=c, lw=1.3, label=f"tool {a}")
+    for k, (name, c) in enumerate(zip(schema.TOOL, XYZ, strict=True)):
+        ax, a = axes[k], "xyz"[k]
+        ax.plot(traj.columns[schema.TIME], _col(traj, name), color=c, lw=1.3, label=f"tool {a}")
         if goal is not None:
             ax.axhline(goal[k], color="k", ls="--", lw=0.9, label=f"goal {a}")
         ax.set_ylabel(f"${a}$ (m)")
@@ -298,44 +275,49 @@ def plot_run(traj, scenario, out_dir, label: str = "run") -> list[Path]:
     fig.suptitle(f"{title}\ntool position in <w>", fontsize=10)
     fig.legend(handles=legend, loc="lower center", ncol=len(legend), fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
-    paths.append(_finish(fig, out_dir / f"tool_{tag}.png"))
+    return _finish(fig, path)
 
+
+def _run_figures(traj, scenario) -> list[tuple[str, list]]:
+    """``(figure name, panels)`` of the stacked time plots of one run (see :func:`plot_run`)."""
+    figures = [("velocities", [_panel_linear, _panel_angular])]  # the seed's figures 1, 4b, 4c
+    if _n_arm(traj):
+        figures[0][1].append(_panel_joints)
+    figures.append(("tool", []))  # its own layout: _tool_figure
     if _has_altitude(traj, scenario):
-        paths.append(
-            _stack(
-                [_panel_altitude], traj, scenario, title, out_dir / f"altitude_{tag}.png", legend
-            )
-        )
-    paths.append(
-        _stack(
-            [_panel_activations], traj, scenario, title, out_dir / f"activations_{tag}.png", legend
-        )
-    )
+        figures.append(("altitude", [_panel_altitude]))
+    figures.append(("activations", [_panel_activations]))
     manip = _col(traj, "manipulability")
     if manip is not None and np.any(np.isfinite(manip)):
-        paths.append(
-            _stack(
-                [_panel_manipulability],
-                traj,
-                scenario,
-                title,
-                out_dir / f"manipulability_{tag}.png",
-                legend,
-            )
-        )
-    paths.append(
-        _stack([_panel_errors], traj, scenario, title, out_dir / f"errors_{tag}.png", legend)
-    )
-    paths.append(
-        _stack(
-            [_panel_position, _panel_attitude],
-            traj,
-            scenario,
-            title,
-            out_dir / f"pose_{tag}.png",
-            legend,
-        )
-    )
+        figures.append(("manipulability", [_panel_manipulability]))
+    figures.append(("errors", [_panel_errors]))
+    figures.append(("pose", [_panel_position, _panel_attitude]))
+    return figures
+
+
+def plot_run(traj, scenario, out_dir, label: str = "run") -> list[Path]:
+    """Write the run's figures into ``out_dir`` as ``<figure>_<label>.png``; return the paths.
+
+    Figures: ``velocities`` (vehicle linear, angular, arm joint rates), ``tool`` (tool position
+    in <w>, with the goal when there is a tool task), ``altitude`` (sensor altitude and true
+    clearance vs h_min, when the scenario has an altitude task or the robot a sensor),
+    ``activations`` (task activations over the action phases), ``manipulability``, ``errors``
+    (task values, log scale) and ``pose`` (vehicle position and attitude).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tag = slug(label)
+    title = f"{scenario.title or scenario.name} — {label}"
+    paths: list[Path] = []
+    if traj.columns[schema.TIME].size == 0:
+        return paths
+    legend = _action_legend(traj, scenario)
+    for name, panels in _run_figures(traj, scenario):
+        path = out_dir / f"{name}_{tag}.png"
+        if name == "tool":
+            paths.append(_tool_figure(traj, scenario, title, path, legend))
+        else:
+            paths.append(_stack(panels, traj, scenario, title, path, legend))
     return paths
 
 

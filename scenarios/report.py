@@ -6,9 +6,10 @@ A trajectory is written as
   ``action`` column as the action's *name*, next to ``trajectory.schema.json``: every column's
   unit, kind and meaning, and the run facts the tools need to read it back (action names, task
   types and parameters, action end times, transition time);
-* or ``trajectory.parquet`` — the same table, columnar and compressed (for long runs: about a
-  tenth of the CSV), the action a dictionary-encoded string column, the schema and run facts in
-  the file's own metadata.
+* or ``trajectory.parquet`` — the same table, columnar and zstd-compressed, float64 exact (for
+  long runs: 2.4× smaller than the CSV on a 4000-step q1 run, and faster to write and read),
+  the action a dictionary-encoded string column, the schema and run facts in the file's own
+  metadata.
 
 :func:`read_trajectory` reads either back into a :class:`Trajectory` that the criteria, the
 benchmark metrics and the plots take as they take a fresh run.
