@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TypeGuard
 
 import numpy as np
 
 
-def isnum(v) -> bool:
+def isnum(v) -> TypeGuard[float]:
     """A real number (not a bool)."""
     return isinstance(v, int | float | np.floating | np.integer) and not isinstance(v, bool)
 
@@ -16,6 +17,12 @@ def isnum(v) -> bool:
 def finite(v) -> bool:
     """A real number that is not NaN."""
     return isnum(v) and not math.isnan(v)
+
+
+def num(row: dict, key: str) -> float:
+    """``row[key]`` as a float; NaN when missing or not a number."""
+    v = row.get(key)
+    return float(v) if isnum(v) else math.nan
 
 
 def fmt(v, kind: str = "g") -> str:

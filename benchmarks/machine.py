@@ -66,6 +66,7 @@ def info() -> dict:
     """A snapshot of the machine, the interpreter, the packages and every QP backend."""
     from hqp.cli import backend_versions
 
+    cores_usable: int | None
     try:
         cores_usable = len(os.sched_getaffinity(0))
     except AttributeError:

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 from . import metrics, optimality
-from .format import finite, isnum
+from .format import finite, isnum, num
 
 
 @dataclass(frozen=True)
@@ -101,10 +101,10 @@ class _Judge:
 
     def mission_time(self) -> None:
         icat, cas = self.icat, self.cas
-        ti, tb = icat.get("time_to_complete_s"), cas.get("time_to_complete_s")
+        ti, tb = num(icat, "time_to_complete_s"), num(cas, "time_to_complete_s")
         if finite(ti) and finite(tb):
             s = better(ti, tb, True, Tolerance(MISSION_TIME_STEPS * self.sc.dt, 0.0))
-            if s == 0:
+            if not s:  # both finite: never None
                 self.out.append(f"**Mission time**: equal ({ti:.2f} s).")
                 return
             w, d = self.win(s, "mission time"), abs(ti - tb)
@@ -129,10 +129,10 @@ class _Judge:
             ("joint_margin", "joint-limit margin", False, "rad"),
             ("max_tilt", "max tilt", True, "rad"),
         ):
-            s = better(self.icat.get(key), self.cas.get(key), lower, SAFETY)
+            a, b = num(self.icat, key), num(self.cas, key)
+            s = better(a, b, lower, SAFETY)
             if s is None:
                 continue
-            a, b = self.icat[key], self.cas[key]
             if s == 0:
                 parts.append(f"{label} equal ({a:.3g} {unit})")
             else:
@@ -145,15 +145,15 @@ class _Judge:
 
     def optimality(self) -> None:
         icat, cas = self.icat, self.cas
-        oi, ob = icat.get("opt_lex_optimal_pct"), cas.get("opt_lex_optimal_pct")
-        if not (isnum(oi) and isnum(ob)):
+        if not (isnum(icat.get("opt_lex_optimal_pct")) and isnum(cas.get("opt_lex_optimal_pct"))):
             return
+        oi, ob = num(icat, "opt_lex_optimal_pct"), num(cas, "opt_lex_optimal_pct")
         text = (
             f"**Optimality** (exact lexicographic optimum of each step's hierarchy): "
             f"the cascade is optimal at {ob:.1f} % of sampled steps, iCAT at {oi:.1f} %"
         )
         if icat.get("opt_first_level"):
-            g = icat.get("opt_first_gap_mean", math.nan)
+            g = num(icat, "opt_first_gap_mean")
             text += (
                 f"; iCAT's first non-optimal level is most often "
                 f"{level_name(self.sc, icat['opt_first_level'])}, mean gap "
@@ -174,7 +174,7 @@ class _Judge:
             ("jump_transition_max", "across transitions"),
             ("jump_steady_max", "outside transitions"),
         ):
-            ji, jb = self.icat.get(key), self.cas.get(key)
+            ji, jb = num(self.icat, key), num(self.cas, key)
             s = better(ji, jb, True, CONTINUITY)
             if s is None:
                 continue
@@ -183,7 +183,7 @@ class _Judge:
                 continue
             w = self.win(s, f"continuity {where}")
             loser = self.icat if w == self.cascade else self.cas
-            at = loser.get("jump_max_at_s")
+            at = num(loser, "jump_max_at_s")
             when = (
                 f"; the other's largest jump is at t = {at:.2f} s"
                 if finite(at) and loser.get("jump_max") == max(ji, jb)
@@ -196,7 +196,7 @@ class _Judge:
 
     def speed(self) -> None:
         icat, cas = self.icat, self.cas
-        ti, tb = icat.get("step_median_us"), cas.get("step_median_us")
+        ti, tb = num(icat, "step_median_us"), num(cas, "step_median_us")
         s = better(ti, tb, True, SPEED)
         if s is None:
             return
@@ -219,7 +219,7 @@ class _Judge:
         passing = [r["solver"] for r in backends if r.get("success")]
         fastest = min(backends, key=lambda r: r["step_median_us"])
         slowest = max(backends, key=lambda r: r["step_median_us"])
-        tt = [t for t in (r.get("time_to_complete_s") for r in backends) if finite(t)]
+        tt = [t for t in (num(r, "time_to_complete_s") for r in backends) if finite(t)]
         spread = f"; mission times span {max(tt) - min(tt):.3f} s" if len(tt) > 1 else ""
         if self.errored_cascades():
             spread += "; failed to run: " + self.errored_cascades()

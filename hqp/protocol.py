@@ -27,7 +27,14 @@ Transitions = Literal["blend", "phase"]
 class HierarchySolver(Protocol):
     """What a solver must offer to run missions and benchmarks."""
 
-    backend: str
-    transitions: Transitions
+    @property
+    def backend(self) -> str:
+        """The QP backend's name, or the solver's own (``"icat"``)."""
+        ...
+
+    @property
+    def transitions(self) -> str:
+        """How a transition between two actions is solved: a :data:`Transitions` value."""
+        ...
 
     def solve(self, levels: Sequence[Sequence[Task]]) -> Solution: ...

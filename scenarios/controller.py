@@ -90,7 +90,8 @@ class Controller:
         """Each action's hierarchy solved, the answers blended in a transition (``blend``)."""
         mission, t = self.mission, ctx.t
         names = set(mission.action.tasks)
-        old = mission.actions[mission.previous] if mission.in_transition(t) else None
+        previous = mission.previous if mission.in_transition(t) else None
+        old = mission.actions[previous] if previous is not None else None
         if old is not None:
             names |= set(old.tasks)
         evaluated = {n: self.tasks[n].evaluate(ctx) for n in self._ordered(names)}

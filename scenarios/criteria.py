@@ -63,7 +63,7 @@ def _select(traj, c: Criterion, column: str) -> np.ndarray:
 
 
 def _task_column(traj, c: Criterion) -> str:
-    return schema.task_value(c.task)
+    return schema.task_value(str(c.task))
 
 
 def final_error(traj, c):

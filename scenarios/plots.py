@@ -49,9 +49,9 @@ def _n_arm(traj) -> int:
 
 def _arm_moves(traj, tol: float = 1e-9) -> bool:
     """Whether any joint rate exceeds ``tol`` (exercises without arm tasks leave it at rest)."""
+    columns = traj.columns
     rates = [
-        np.nanmax(np.abs(_col(traj, name)), initial=0.0)
-        for name in schema.joint_rates(_n_arm(traj))
+        np.nanmax(np.abs(columns[name]), initial=0.0) for name in schema.joint_rates(_n_arm(traj))
     ]
     return bool(rates) and max(rates) > tol
 
@@ -87,7 +87,7 @@ def _tool_goal(scenario) -> np.ndarray | None:
 def _has_altitude(traj, scenario) -> bool:
     alt = _col(traj, "altitude")
     return bool(_tasks_of_kind(scenario, ALTITUDE_TASKS)) or (
-        alt is not None and np.any(np.isfinite(alt))
+        alt is not None and bool(np.any(np.isfinite(alt)))
     )
 
 

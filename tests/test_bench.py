@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import csv
+import json
+import math
 
 import numpy as np
 import pytest
-from hqp.bench import metrics, optimality, solvers
+from hqp.bench import metrics, optimality, results, solvers, verdict
+from hqp.bench.report import render_report
 from hqp.bench.runner import BASE_COLUMNS, run_bench
 from hqp.scenarios import spec
 
@@ -201,3 +204,68 @@ def test_probe_and_helpers():
     assert metrics.shifted_geometric_mean([10.0, 10.0]) == pytest.approx(10.0)
     assert metrics.shifted_geometric_mean([0.0, 30.0], shift=10.0) == pytest.approx(10.0)
     assert optimality.meaningful(1e-6, 0.0) and not optimality.meaningful(1e-9, 0.0)
+
+
+def test_report_is_rebuilt_from_the_stored_files(bench):
+    _, out = bench
+    original = (out / "report.md").read_text()
+    (out / "report.md").unlink()
+    render_report(out)
+    assert (out / "report.md").read_text() == original
+
+
+def test_a_folder_without_results_is_a_clear_error(tmp_path):
+    with pytest.raises(hqp.HqpError, match="not a benchmark folder"):
+        render_report(tmp_path)
+
+
+def test_every_results_column_has_a_documented_unit_and_meaning(bench):
+    _, out = bench
+    header = list(_rows(out)[0])
+    documented = json.loads((out / "results.schema.json").read_text())["columns"]
+    assert [c["name"] for c in documented] == header
+    assert all(c["description"] for c in documented), [
+        c for c in documented if not c["description"]
+    ]
+    units = {c["name"]: c["unit"] for c in documented}
+    assert units["step_median_us"] == "µs" and units["clearance_margin"] == "m"
+
+
+def test_stored_rows_read_back_with_their_types(bench):
+    result, out = bench
+    stored = results.load(out)
+    for mine, back in zip(result.records, stored.records, strict=True):
+        assert back.row["success"] is mine.row["success"]
+        assert back.row["steps"] == mine.row["steps"]
+        assert back.row["step_median_us"] == pytest.approx(mine.row["step_median_us"], rel=1e-8)
+        np.testing.assert_array_equal(back.step_time, mine.step_time)
+    assert "fallbacks" in stored.records[0].row
+
+
+def _row(solver, **values):
+    base = {"solver": solver, "method": "icat" if solver == "icat" else "cascade", "error": ""}
+    return {**base, **values}
+
+
+def test_verdict_names_the_winner_on_success_and_ties_within_tolerance(tiny_path):
+    sc = spec.load(tiny_path)
+    passes = {f"pass_{metrics.slug(c.name)}": True for c in sc.criteria}
+    fails = {**passes, "pass_level": False}
+    icat = _row("icat", success=False, step_median_us=500.0, solve_median_us=300.0, **fails)
+    cas = _row("cascade:quadprog", success=True, step_median_us=502.0, solve_median_us=250.0,
+               **passes)  # fmt: skip
+    lines = verdict.verdict(sc, icat, cas, [icat, cas])
+    assert lines[0] == "**Verdict**: better — the cascade (`cascade:quadprog`) on success."
+    assert any("only the cascade" in x and "'level'" in x for x in lines)
+    assert any(x.startswith("**Speed**: equal") for x in lines)  # 2 µs < verdict.SPEED
+    faster = {**icat, "step_median_us": 200.0}
+    lines = verdict.verdict(sc, faster, cas, [faster, cas])
+    assert "iCAT on speed" in lines[0]
+
+
+def test_better_respects_its_named_tolerance():
+    tol = verdict.Tolerance(1.0, 0.0)
+    assert verdict.better(10.0, 10.9, True, tol) == 0
+    assert verdict.better(10.0, 11.1, True, tol) == 1
+    assert verdict.better(10.0, 11.1, False, tol) == -1
+    assert verdict.better(math.nan, 1.0, True, tol) is None
