@@ -295,8 +295,9 @@ FILES = """\
   `results.schema.json` next to it (unit and meaning of each column: `crit_*` criterion values,
   `pass_*` their verdicts, `t_done_*` action end times, `final_value_*` final task values,
   `gap_L*_mean/max` per-level gaps; times in µs).
-- `optimality.csv`: one row per (exercise, solver, level): n, mean/max/min gap, steps with a
-  meaningful gap, steps where it was the first, mean ‖w_k‖² of solver and reference.
+- `optimality.csv` (and `optimality.schema.json`): one row per (exercise, solver, level): n,
+  mean/max/min gap, steps with a meaningful gap, steps where it was the first, mean ‖w_k‖² of
+  solver and reference.
 - `step_times.parquet`: every step's `step_time` and `solve_time` (s) per (exercise, solver).
 - `summary.json`: configuration, machine, time breakdown, DAQP yardstick, scenario files.
 - `figures/`: `compare_<exercise>.png` (iCAT vs best cascade, side by side), `step_time.png`,

@@ -5,7 +5,8 @@ A benchmark folder holds
 * ``results.csv`` — one tidy row per (scenario, solver), columns :data:`COLUMNS` (then the
   per-scenario ones of :data:`DYNAMIC`), with ``results.schema.json`` next to it giving each
   column's unit and meaning; NaN is written ``nan``, a missing value is an empty cell;
-* ``optimality.csv`` — one row per (scenario, solver, level), columns :data:`LEVEL_COLUMNS`;
+* ``optimality.csv`` — one row per (scenario, solver, level), columns :data:`LEVEL_SCHEMA`, with
+  ``optimality.schema.json`` next to it;
 * ``step_times.parquet`` — every step's ``step_time`` and ``solve_time`` (s) per run;
 * ``summary.json`` — configuration, machine, time breakdown, DAQP yardstick, scenario files.
 
@@ -90,8 +91,22 @@ DYNAMIC: list[tuple[str, str, str]] = [
     ("gap_", "(task rate)²", "per-level optimality gap, mean and max (L<k>, norm)"),
 ]
 DYNAMIC_PREFIXES = tuple(prefix for prefix, _, _ in DYNAMIC)
-LEVEL_COLUMNS = ["scenario", "solver", "level", "tasks", "n", "mean", "max", "min"]
-LEVEL_COLUMNS += ["meaningful", "first", "residual_mean", "ref_residual_mean"]
+#: ``optimality.csv``'s columns: (name, unit, meaning); gaps in squared task-rate units.
+LEVEL_SCHEMA: list[tuple[str, str, str]] = [
+    ("scenario", "", "exercise name"),
+    ("solver", "", "solver with its backend"),
+    ("level", "", "L<k> (unified hierarchy level) or norm (minimum-norm level)"),
+    ("tasks", "", "the level's tasks"),
+    ("n", "1", "sampled steps holding the level"),
+    ("mean", "(task rate)²", "mean gap ‖w_k(ẏ)‖² − ‖w_k(ẏ*)‖²"),
+    ("max", "(task rate)²", "largest gap"),
+    ("min", "(task rate)²", "smallest gap"),
+    ("meaningful", "1", "steps with a meaningful gap at this level"),
+    ("first", "1", "steps where this level had the first meaningful gap"),
+    ("residual_mean", "(task rate)²", "mean ‖w_k‖² of the solver"),
+    ("ref_residual_mean", "(task rate)²", "mean ‖w_k‖² of the reference"),
+]
+LEVEL_COLUMNS = [name for name, _, _ in LEVEL_SCHEMA]
 #: Columns whose empty cell is the empty string, not a missing value.
 TEXT_COLUMNS = ("error", "backend", "opt_first_level", "opt_reference")
 
@@ -277,6 +292,9 @@ def write(result: BenchResult) -> None:
     (out / "results.schema.json").write_text(json.dumps(schema, indent=1, ensure_ascii=False))
     per_level = [p for r in result.records for p in r.per_level]
     write_csv(out / "optimality.csv", per_level, LEVEL_COLUMNS)
+    levels = [{"name": n, "unit": u, "description": d} for n, u, d in LEVEL_SCHEMA]
+    text = json.dumps({"file": "optimality.csv", "columns": levels}, indent=1, ensure_ascii=False)
+    (out / "optimality.schema.json").write_text(text)
     write_step_times(out / "step_times.parquet", result.records)
     text = json.dumps(summary(result), indent=2, default=_json_default)
     (out / "summary.json").write_text(text)

@@ -213,9 +213,9 @@ def _panel_activations(ax, traj, scenario):
 
 def _panel_manipulability(ax, traj, scenario):
     t = traj.columns["t"]
-    ax.plot(t, _col(traj, "manipulability"), color="tab:purple", label=r"$\mu$", lw=1.2)
+    ax.plot(t, _col(traj, "manipulability"), color="tab:purple", label="manipulability", lw=1.2)
     ax.ticklabel_format(axis="y", useOffset=False)
-    ax.set_ylabel(r"manipulability $\mu$")
+    ax.set_ylabel("manipulability")
 
 
 def _panel_errors(ax, traj, scenario):

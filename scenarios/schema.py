@@ -24,11 +24,11 @@ name                      unit       meaning
 ``tilt``                  rad        angle between the vehicle z axis and the world z axis
 ``action``                –          the current action (index in memory, name in files)
 ``tool_x tool_y tool_z``  m          tool origin in <w>
-``manipulability``        1          the arm's manipulability measure μ
+``manipulability``        1          the arm's manipulability measure
 ``joint_margin``          rad        smallest distance of a joint to its limit (< 0: violated)
 ``activation_<task>``     1          the task's total activation (mean over its rows), in [0, 1]
 ``value_<task>``          per task   the task's value: the quantity the task controls or bounds
-                                     (altitude, tilt, μ, a distance, a margin; see
+                                     (altitude, tilt, manipulability, a distance, a margin; see
                                      :data:`TASK_VALUE_UNITS`), read by action triggers
 ``kinematics_time``       s          wall time of the kinematics of the step
 ``task_time``             s          wall time of task evaluation and level assembly

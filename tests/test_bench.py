@@ -227,6 +227,9 @@ def test_every_results_column_has_a_documented_unit_and_meaning(bench):
     assert all(c["description"] for c in documented), [
         c for c in documented if not c["description"]
     ]
+    levels = json.loads((out / "optimality.schema.json").read_text())["columns"]
+    with open(out / "optimality.csv") as f:
+        assert [c["name"] for c in levels] == next(csv.reader(f))
     units = {c["name"]: c["unit"] for c in documented}
     assert units["step_median_us"] == "µs" and units["clearance_margin"] == "m"
 
