@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from . import figures, render, results
+from .format import fmt, table  # noqa: F401 (re-exported for other report writers)
 from .stats import aggregate  # noqa: F401 (the CLI prints the aggregate)
 
 

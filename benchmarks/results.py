@@ -36,7 +36,8 @@ COLUMNS: list[tuple[str, str, str]] = [
     ("horizon_s", "s", "simulated horizon asked for"),
     ("error", "", "the exception that stopped the run (empty: ran to the end)"),
     ("failed_at_s", "s", "mission time of the step that raised"),
-    ("success", "", "every criterion passed"),
+    ("judged", "", "the horizon allows a verdict on the criteria (false: shortened run)"),
+    ("success", "", "every criterion passed (empty: not judged)"),
     ("criteria_passed", "", "passed/total criteria"),
     ("steps", "1", "control steps run"),
     ("simulated_s", "s", "simulated time"),
@@ -85,7 +86,8 @@ BASE_COLUMNS = [name for name, _, _ in COLUMNS]
 #: Per-scenario columns, by prefix: (prefix, unit, meaning).
 DYNAMIC: list[tuple[str, str, str]] = [
     ("crit_", "criterion's", "value of the criterion (scenario file)"),
-    ("pass_", "", "whether the criterion passed"),
+    ("pass_", "", "whether the criterion passed (empty: not judged)"),
+    ("reached_", "s", "mission time the criterion's value was first reached"),
     ("t_done_", "s", "time the action completed (NaN: never)"),
     ("final_value_", "task's", "the task's value at the last step its action was current"),
     ("gap_", "(task rate)²", "per-level optimality gap, mean and max (L<k>, norm)"),
@@ -142,6 +144,7 @@ class BenchResult:
     agreement: dict = field(default_factory=dict)
     comparison_figures: dict = field(default_factory=dict)
     wall_s: float = 0.0
+    executor: str = ""  # how the runs were executed (serial, processes, Dask)
 
     @property
     def rows(self) -> list[dict]:
@@ -263,6 +266,7 @@ def summary(result: BenchResult) -> dict:
         "scenarios": [sc.name for sc in result.scenarios],
         "scenario_files": {sc.name: str(sc.path) for sc in result.scenarios},
         "opt_every": result.opt_every,
+        "executor": result.executor,
         "machine": result.machine_start,
         "load_average_end": result.load_end,
         "largest": result.largest,
@@ -366,4 +370,5 @@ def load(out) -> BenchResult:
         agreement=info.get("reference_agreement", {}),
         comparison_figures={k: out / v for k, v in info.get("comparison_figures", {}).items()},
         wall_s=float(info.get("wall_s", 0.0)),
+        executor=info.get("executor", ""),
     )

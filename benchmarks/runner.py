@@ -27,7 +27,7 @@ from hqp.scenarios import spec
 from hqp.scenarios.solvers import parse
 
 from . import machine, metrics, optimality, report, results, solvers, timing
-from .results import BASE_COLUMNS, BenchResult, Record
+from .results import BASE_COLUMNS, BenchResult, Record, result_columns, write_csv
 from .stats import best_cascade
 
 #: Optimality sampling stride (every k-th step) in --quick and in full mode.
@@ -40,7 +40,8 @@ QUICK_STACKS = 60
 FULL_STACKS = 300
 
 #: Re-exported for callers of the runner: the tables' definitions live in :mod:`.results`.
-__all__ = ["BASE_COLUMNS", "BenchResult", "Record", "best_cascade", "run_bench", "write_outputs"]
+__all__ = ["BASE_COLUMNS", "BenchResult", "Record", "best_cascade", "result_columns", "run_bench"]
+__all__ += ["write_csv", "write_outputs"]
 
 
 def resolve_scenarios(names) -> tuple[list, dict[str, str]]:

@@ -172,6 +172,7 @@ def summarize(scenario, solver: str, traj: Trajectory, wall_time: float) -> dict
     return {
         "scenario": scenario.name,
         "title": scenario.title,
+        "scenario_file": str(scenario.path),
         "solver": name.label,
         "method": name.method,
         "backend": name.backend or "",
