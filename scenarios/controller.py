@@ -12,9 +12,9 @@ and keep that solve's joint rates.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -43,6 +43,18 @@ class StepResult:
     blend: float = 1.0  # ... and the blend s of ẏ = (1 − s) ẏ_old + s ẏ_new
 
 
+class _Solved(NamedTuple):
+    """The solves of one step, before coordination."""
+
+    evaluated: dict  # task name -> (hqp task, value)
+    command: np.ndarray
+    levels: Levels  # the defining hierarchy (current action)
+    solved: Levels  # the levels of the first solve
+    solutions: list
+    old_levels: Levels | None = None
+    blend: float = 1.0
+
+
 class Controller:
     """Runs a :class:`Mission` with a solver of the :class:`hqp.protocol.HierarchySolver` kind."""
 
@@ -67,26 +79,37 @@ class Controller:
 
     def step(self, ctx: Context, disturbance: np.ndarray | None = None) -> StepResult:
         start = time.perf_counter()
-        if self.solver.transitions == "phase":
-            result = self._phased(ctx)
-        else:
-            result = self._blended(ctx)
+        solve = self._phased if self.solver.transitions == "phase" else self._blended
+        s = solve(ctx)
+        command, solutions = s.command, s.solutions
         if self.coordination:
-            result = self._coordinate(ctx, result, disturbance)
-        task_time = time.perf_counter() - start - result.solve_time
-        return dataclasses.replace(result, task_time=task_time)
+            command, extra = self._coordinate(ctx, s, disturbance)
+            solutions = solutions + extra
+        solve_time = sum(sol.solve_time for sol in solutions)
+        return StepResult(  # built once, complete (frozen)
+            command=command,
+            values={n: v for n, (_, v) in s.evaluated.items()},
+            activations={n: float(np.mean(t.activation)) for n, (t, _) in s.evaluated.items()},
+            levels=s.levels,
+            solved_levels=s.solved,
+            solutions=solutions,
+            solve_time=solve_time,
+            task_time=time.perf_counter() - start - solve_time,
+            old_levels=s.old_levels,
+            blend=s.blend,
+        )
 
     # -- one hierarchy ---------------------------------------------------------------------------
-    def _phased(self, ctx: Context) -> StepResult:
+    def _phased(self, ctx: Context) -> _Solved:
         """One solve of both actions' tasks, activations phased by the mission (``phase``)."""
         phased = self.mission.phased_levels(ctx.t)
         evaluated = {n: self.tasks[n].evaluate(ctx, s) for lvl in phased for n, s in lvl}
         solved = [[evaluated[n][0] for n, _ in lvl] for lvl in phased]
         sol = self.solver.solve(solved)
         current = self._levels_of(self.mission.action, evaluated)
-        return self._result(evaluated, sol.x, current, solved, [sol])
+        return _Solved(evaluated, sol.x, current, solved, [sol])
 
-    def _blended(self, ctx: Context) -> StepResult:
+    def _blended(self, ctx: Context) -> _Solved:
         """Each action's hierarchy solved, the answers blended in a transition (``blend``)."""
         mission, t = self.mission, ctx.t
         names = set(mission.action.tasks)
@@ -98,26 +121,12 @@ class Controller:
         current = self._levels_of(mission.action, evaluated)
         sol = self.solver.solve(current)
         if old is None:
-            return self._result(evaluated, sol.x, current, current, [sol])
+            return _Solved(evaluated, sol.x, current, current, [sol])
         blend = mission.blend(t)
         old_levels = self._levels_of(old, evaluated)
         sol_old = self.solver.solve(old_levels)
         command = (1.0 - blend) * sol_old.x + blend * sol.x
-        return self._result(evaluated, command, current, current, [sol, sol_old],
-                            old_levels=old_levels, blend=blend)  # fmt: skip
-
-    @staticmethod
-    def _result(evaluated, command, levels, solved, solutions, **extra) -> StepResult:
-        return StepResult(
-            command=command,
-            values={n: v for n, (_, v) in evaluated.items()},
-            activations={n: float(np.mean(task.activation)) for n, (task, _) in evaluated.items()},
-            levels=levels,
-            solved_levels=solved,
-            solutions=solutions,
-            solve_time=sum(sol.solve_time for sol in solutions),
-            **extra,
-        )
+        return _Solved(evaluated, command, current, current, [sol, sol_old], old_levels, blend)
 
     def _ordered(self, names: set[str]) -> list[str]:
         return [n for level in self.mission.hierarchy for n in level if n in names]
@@ -126,7 +135,8 @@ class Controller:
         return [[evaluated[n][0] for n in lvl] for lvl in self.mission.levels(action)]
 
     # -- coordination (Q10) ----------------------------------------------------------------------
-    def _coordinate(self, ctx: Context, result: StepResult, disturbance) -> StepResult:
+    def _coordinate(self, ctx: Context, s: _Solved, disturbance) -> tuple[np.ndarray, list]:
+        """The coordinated command and the extra solutions it took."""
         n_arm = self._vehicle_constraint.n_arm
         d = 0.0 if disturbance is None else disturbance
         extra: list[hqp.Solution] = []
@@ -138,19 +148,14 @@ class Controller:
             extra.append(sol)
             return sol.x[:n_arm]
 
-        nu = result.command[n_arm:].copy()
-        if result.old_levels is None:
-            qdot = arm_rates(result.solved_levels, nu)
+        nu = s.command[n_arm:].copy()
+        if s.old_levels is None:
+            qdot = arm_rates(s.solved, nu)
         else:
             # "blend" in a transition: coordinate each action with its own ν, then blend
             # (ẏ is linear in the pair, so the blend is the blend of two coordinated commands)
-            x_new, x_old, s = result.solutions[0].x, result.solutions[1].x, result.blend
-            qdot = (1.0 - s) * arm_rates(result.old_levels, x_old[n_arm:]) + s * arm_rates(
-                result.solved_levels, x_new[n_arm:]
+            x_new, x_old, b = s.solutions[0].x, s.solutions[1].x, s.blend
+            qdot = (1.0 - b) * arm_rates(s.old_levels, x_old[n_arm:]) + b * arm_rates(
+                s.solved, x_new[n_arm:]
             )
-        return dataclasses.replace(
-            result,
-            command=np.concatenate([qdot, nu]),
-            solutions=result.solutions + extra,
-            solve_time=result.solve_time + sum(sol.solve_time for sol in extra),
-        )
+        return np.concatenate([qdot, nu]), extra
