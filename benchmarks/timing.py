@@ -104,7 +104,8 @@ def _method_times(solver, stacks, index, repeats: int) -> dict:
         level_t, norm_t = _split(sol, len(levels))
         totals.append(wall)
         norms.append(norm_t)
-        others.append(wall - sum(level_t) - norm_t)
+        # a solver that times its levels but not the final minimum-norm stage counts it in "other"
+        others.append(wall - sum(level_t) - (0.0 if math.isnan(norm_t) else norm_t))
         for key, t, rows in zip(_keyed(levels, index), level_t, _active_rows(sol, len(levels)),
                                 strict=True):  # fmt: skip
             per_key[key].append(t)

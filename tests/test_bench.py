@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hqp.bench import metrics, optimality, results, solvers, verdict
+from hqp.bench import metrics, optimality, results, solvers, timing, verdict
 from hqp.bench.report import render_report
 from hqp.bench.runner import BASE_COLUMNS, run_bench
 from hqp.scenarios import spec
@@ -272,3 +272,32 @@ def test_better_respects_its_named_tolerance():
     assert verdict.better(10.0, 11.1, True, tol) == 1
     assert verdict.better(10.0, 11.1, False, tol) == -1
     assert verdict.better(math.nan, 1.0, True, tol) is None
+
+
+class _Timed:
+    """A solution reporting its own level times and active sets (as hqp.Solution does)."""
+
+    def __init__(self, n):
+        self.level_times = [1e-5 * (k + 1) for k in range(n)]
+        self.active_sets = [np.array([0, 2])] * n
+
+
+class _SelfTiming:
+    backend, transitions = "fake", "blend"
+
+    def solve(self, levels):
+        return _Timed(len(levels))
+
+
+def test_the_time_breakdown_reads_the_solvers_own_level_times():
+    levels, _ = solvers.probe_hierarchy()
+
+    class Scenario:
+        hierarchy = [["bound"], ["sum"], ["conflict"]]
+
+    out = timing.breakdown([levels] * 3, ["fake"], lambda name: _SelfTiming(), Scenario())
+    m = out["methods"]["fake"]
+    assert out["levels"] == [1, 2, 3]
+    assert m["level_us"] == pytest.approx({1: 10.0, 2: 20.0, 3: 30.0})
+    assert m["active_rows"] == {1: 2.0, 2: 2.0, 3: 2.0}
+    assert math.isnan(m["norm_us"]) and m["failures"] == 0
