@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -138,3 +139,32 @@ def test_solver_names_are_parsed_once():
         parse("lqr")
     with pytest.raises(hqp.UnknownBackendError):
         parse("cascade:no-such-backend")
+
+
+def _documented_units() -> dict[str, str]:
+    """Column (or family: q1, qdot1, activation_<task>, value_<task>) → unit, from the table of
+    docs/outputs.md."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "outputs.md").read_text()
+    table = text.split("### Trajectory columns", 1)[1].split("\n## ", 1)[0]
+    out = {}
+    for line in table.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0].startswith("`"):
+            for name in cells[0].strip("`").split():
+                out[name] = cells[1]
+    return out
+
+
+def test_docs_give_every_column_with_its_unit(run):
+    _, traj = run
+    documented = _documented_units()
+    n = schema.arm_joints(traj.columns)
+    family = {schema.joint(k): "q1" for k in range(1, n + 1)}
+    family |= {schema.joint_rate(k): "qdot1" for k in range(1, n + 1)}
+    family |= {schema.activation(t): "activation_<task>" for t in traj.task_kinds}
+    family |= {schema.task_value(t): "value_<task>" for t in traj.task_kinds}
+    for col in traj.column_schema():
+        key = family.get(col.name, col.name)
+        assert key in documented, f"{col.name} is not in docs/outputs.md"
+        if key != "value_<task>":
+            assert documented[key] == (col.unit or "–"), col
