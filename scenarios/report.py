@@ -131,8 +131,15 @@ def read_trajectory(path) -> Trajectory:
         raw = {n: table.column(n).to_numpy() for n in table.column_names}
         raw[schema.ACTION] = np.asarray(table.column(schema.ACTION).to_pylist(), dtype=object)
     else:
-        facts = json.loads(path.with_name(path.stem + SCHEMA_SUFFIX).read_text())
+        sidecar = path.with_name(path.stem + SCHEMA_SUFFIX)
+        if not sidecar.is_file():
+            raise hqp.ConfigurationError(f"{path}: no {sidecar.name} next to it (written with it)")
+        facts = json.loads(sidecar.read_text())
         raw = _read_csv(path)
+    expected = schema.names(schema.from_dicts(facts["columns"]))
+    if list(raw) != expected:
+        missing = sorted(set(expected) - set(raw)) or sorted(set(raw) - set(expected))
+        raise hqp.ConfigurationError(f"{path}: columns differ from its schema ({missing[:5]})")
     return _trajectory(raw, facts)
 
 

@@ -123,6 +123,18 @@ def test_reading_a_folder_without_a_trajectory_is_a_clear_error(tmp_path):
         report.trajectory_path(tmp_path, "xlsx")
 
 
+def test_a_trajectory_that_does_not_match_its_schema_is_a_clear_error(run, tmp_path):
+    _, traj = run
+    path = report.write_trajectory(traj, tmp_path / "trajectory.csv")
+    header, *rows = path.read_text().splitlines()
+    path.write_text("\n".join([header.replace("tilt", "tilt_deg"), *rows]) + "\n")
+    with pytest.raises(hqp.HqpError, match="columns differ from its schema"):
+        report.read_trajectory(path)
+    (tmp_path / "trajectory.schema.json").unlink()
+    with pytest.raises(hqp.HqpError, match="no trajectory.schema.json"):
+        report.read_trajectory(path)
+
+
 def test_the_summary_names_the_solver_with_its_backend(run):
     sc, traj = run
     summary = report.summarize(sc, "cascade", traj, 0.0)
