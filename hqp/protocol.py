@@ -8,6 +8,8 @@ says, through ``transitions``, how a mission switches from one action to the nex
 * ``"phase"`` (iCAT): solve one hierarchy holding the tasks of both actions, their
   activations phased out and in by the mission's sequencing activation.
 
+A solver that does not declare ``transitions`` is blended.
+
 The solution reports, when the solver measures them, ``level_times`` (s, one per level, then
 the minimum-norm level), ``active_sets`` and ``fallbacks`` (level → how it was answered); code
 reading them uses ``getattr(solution, name, None)`` so that a solver without them still fits.

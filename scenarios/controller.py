@@ -65,10 +65,12 @@ class Controller:
         solver: HierarchySolver,
         coordination: bool = False,
     ):
-        if solver.transitions not in ("blend", "phase"):
+        # a solver that does not declare its transitions is blended (any answer can be blended)
+        self.transitions = getattr(solver, "transitions", "blend")
+        if self.transitions not in ("blend", "phase"):
             raise hqp.ConfigurationError(
                 f"solver {solver!r}: transitions must be 'blend' or 'phase', "
-                f"got {solver.transitions!r}"
+                f"got {self.transitions!r}"
             )
         self.mission = mission
         self.tasks = tasks
@@ -79,7 +81,7 @@ class Controller:
 
     def step(self, ctx: Context, disturbance: np.ndarray | None = None) -> StepResult:
         start = time.perf_counter()
-        solve = self._phased if self.solver.transitions == "phase" else self._blended
+        solve = self._phased if self.transitions == "phase" else self._blended
         s = solve(ctx)
         command, solutions = s.command, s.solutions
         if self.coordination:

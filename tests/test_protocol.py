@@ -39,6 +39,18 @@ class Unclear(hqp.CascadeQP):
     transitions = "mix"
 
 
+class Undeclared:
+    """A solver of its own that says nothing about transitions."""
+
+    backend = "undeclared"
+
+    def __init__(self):
+        self.inner = hqp.CascadeQP()
+
+    def solve(self, levels):
+        return self.inner.solve(levels)
+
+
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory):
     path = tmp_path_factory.mktemp("s") / "switch.yaml"
@@ -60,6 +72,10 @@ def test_a_blending_solver_solves_both_actions_in_a_transition(scenario):
 def test_a_phasing_solver_solves_one_hierarchy_whatever_its_class(scenario):
     assert set(_solves_per_step(scenario, PhasingCascade())) == {1}
     assert set(_solves_per_step(scenario, hqp.ICAT())) == {1}
+
+
+def test_a_solver_that_declares_nothing_is_blended(scenario):
+    assert _solves_per_step(scenario, Undeclared()) == _solves_per_step(scenario, hqp.CascadeQP())
 
 
 def test_a_solver_with_unknown_transitions_is_a_clear_error(scenario):
