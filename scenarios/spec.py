@@ -21,6 +21,20 @@ from .criteria import METRICS, Criterion
 from .mission import Action, Condition
 from .tasks import TASK_TYPES
 
+#: Metrics that read one task (``task:`` required), with the task parameters each one reads
+#: (the task's type must have one of them).
+TASK_METRICS: dict[str, tuple[str, ...]] = {
+    "final_error": (),
+    "max_error": (),
+    "min_error": (),
+    "clearance_margin_once_reached": ("h_min",),
+    "final_attitude_error": ("goal",),
+    "final_horizontal_error": ("goal", "target"),
+}
+
+#: Integration methods of the vehicle pose (docs/conventions.md).
+INTEGRATIONS = ("euler-rpy", "se3")
+
 #: Folder of the shipped scenario files.
 SCENARIO_DIR = Path(str(resources.files(__package__)))
 
@@ -116,11 +130,16 @@ def parse(data, path: Path) -> Scenario:
     start = data["start"]
     if not isinstance(start, dict) or "eta" not in start:
         raise err("start", "must be a mapping with 'eta' (and optionally 'q')")
+    unknown_start = set(start) - {"eta", "q"}
+    if unknown_start:
+        raise err(f"start.{sorted(unknown_start)[0]}", "unknown field (allowed: eta, q)")
+    robot, arm = _robot(err, data["robot"], data.get("arm"))
+    actions = _actions(err, data["actions"], tasks)
     return Scenario(
         name=str(data["name"]),
         path=path,
-        robot=str(data["robot"]),
-        arm=data.get("arm"),
+        robot=robot,
+        arm=arm,
         duration=duration,
         quick_duration=_positive(
             err, "quick_duration", data.get("quick_duration", min(duration, 3.0))
@@ -130,11 +149,11 @@ def parse(data, path: Path) -> Scenario:
         q0=None if start.get("q") is None else _vector(err, "start.q", start["q"], None),
         tasks=tasks,
         hierarchy=hierarchy,
-        actions=_actions(err, data["actions"], tasks),
+        actions=actions,
         transition_time=_positive(err, "transition_time", data.get("transition_time", 1.0)),
-        criteria=_criteria(err, data["criteria"], tasks),
+        criteria=_criteria(err, data["criteria"], tasks, [a.name for a in actions]),
         coordination=_coordination(err, data.get("coordination")),
-        integration=str(data.get("integration", "euler-rpy")),
+        integration=_choice(err, "integration", data.get("integration", "euler-rpy"), INTEGRATIONS),
         title=str(data.get("title", "")),
         description=str(data.get("description", "")),
         plots=data.get("plots") or {},
@@ -200,6 +219,23 @@ def _tasks(err, spec) -> dict[str, tuple[str, dict]]:
     return tasks
 
 
+def _choice(err, key, value, allowed) -> str:
+    if value not in allowed:
+        raise err(key, f"must be one of {', '.join(allowed)}, got {value!r}")
+    return str(value)
+
+
+def _robot(err, robot, arm) -> tuple[str, str | None]:
+    """The vehicle and arm names, checked against the robot catalogue (docs/robots.md)."""
+    from hqp.robots.catalog import ARMS, VEHICLES  # pinocchio: only when a file is parsed
+
+    if str(robot).lower() not in VEHICLES:
+        raise err("robot", f"unknown robot {robot!r}; known: {', '.join(sorted(VEHICLES))}")
+    if arm is not None and str(arm).lower() not in ARMS:
+        raise err("arm", f"unknown arm {arm!r}; known: {', '.join(sorted(ARMS))}")
+    return str(robot).lower(), None if arm is None else str(arm).lower()
+
+
 def _number(err, key, value) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise err(key, f"must be a number, got {value!r}")
@@ -229,9 +265,17 @@ def _actions(err, spec, tasks) -> list[Action]:
         key = f"actions[{i}]"
         if not isinstance(entry, dict) or "name" not in entry or "tasks" not in entry:
             raise err(key, "must be a mapping with 'name' and 'tasks'")
-        for name in entry["tasks"]:
+        names = entry["tasks"]
+        if not isinstance(names, list) or not names:
+            raise err(f"{key}.tasks", "must be a non-empty list of task names")
+        for name in names:
             if name not in tasks:
                 raise err(f"{key}.tasks", f"unknown task {name!r}")
+        if str(entry["name"]) in {a.name for a in actions}:
+            raise err(f"{key}.name", f"action {entry['name']!r} appears twice")
+        extra = set(entry) - {"name", "tasks", "until"}
+        if extra:
+            raise err(f"{key}.{sorted(extra)[0]}", "unknown field (allowed: name, tasks, until)")
         until = entry.get("until") or []
         until = until if isinstance(until, list) else [until]
         conditions = []
@@ -241,12 +285,27 @@ def _actions(err, spec, tasks) -> list[Action]:
                 raise err(ckey, "must be a mapping of task/below/above/time")
             if "task" in c and c["task"] not in tasks:
                 raise err(f"{ckey}.task", f"unknown task {c['task']!r}")
+            if "task" in c and c["task"] not in names:
+                # a trigger reads the error of a task the action evaluates (docs/missions.md)
+                raise err(
+                    f"{ckey}.task",
+                    f"task {c['task']!r} is not in this action (its tasks: {', '.join(names)})",
+                )
+            if "task" in c and not ({"below", "above"} & set(c)):
+                raise err(ckey, "a task condition needs 'below' or 'above'")
+            if "task" not in c and ({"below", "above"} & set(c)):
+                raise err(ckey, "'below'/'above' need a 'task'")
+            for bound in ("below", "above"):
+                if bound in c:
+                    _number(err, f"{ckey}.{bound}", c[bound])
+            if "time" in c:
+                _positive(err, f"{ckey}.time", c["time"])
             conditions.append(Condition(**c))
         actions.append(Action(str(entry["name"]), tuple(entry["tasks"]), tuple(conditions)))
     return actions
 
 
-def _criteria(err, spec, tasks) -> list[Criterion]:
+def _criteria(err, spec, tasks, action_names: list[str]) -> list[Criterion]:
     if not isinstance(spec, list) or not spec:
         raise err("criteria", "must be a non-empty list")
     out = []
@@ -263,6 +322,25 @@ def _criteria(err, spec, tasks) -> list[Criterion]:
             raise err(key, "needs exactly one of 'below' or 'above'")
         if "task" in entry and entry["task"] not in tasks:
             raise err(f"{key}.task", f"unknown task {entry['task']!r}")
+        needs = TASK_METRICS.get(entry["metric"])
+        if needs is not None and "task" not in entry:
+            raise err(key, f"metric {entry['metric']} needs a 'task'")
+        if needs and "task" in entry:
+            kind = tasks[entry["task"]][0]
+            if not set(needs) & set(TASK_TYPES[kind].defaults):
+                raise err(
+                    f"{key}.task",
+                    f"metric {entry['metric']} needs a task with {' or '.join(needs)}; "
+                    f"{entry['task']!r} is a {kind}",
+                )
+        if "action" in entry and entry["action"] not in action_names:
+            raise err(
+                f"{key}.action",
+                f"unknown action {entry['action']!r}; actions: {', '.join(action_names)}",
+            )
+        for bound in ("after", "before"):
+            if bound in entry:
+                _number(err, f"{key}.{bound}", entry[bound])
         extra = set(entry) - {
             *("metric", "below", "above", "name", "task", "action", "after", "before", "why")
         }
