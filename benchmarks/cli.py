@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+
+from hqp.scenarios.cli import output_folder, positive_int, positive_seconds
 
 
 def add_parser(sub) -> None:
@@ -35,15 +36,18 @@ def add_parser(sub) -> None:
         action="store_true",
         help="shortened horizons (each scenario's quick_duration), optimality every 10th step",
     )
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="output folder")
     p.add_argument(
         "--opt-every",
-        type=int,
+        type=positive_int,
         metavar="K",
         help="optimality re-solve at every K-th step (default: 10 with --quick, else 1)",
     )
     p.add_argument(
-        "--duration", type=float, metavar="SECONDS", help="override every scenario's horizon"
+        "--duration",
+        type=positive_seconds,
+        metavar="SECONDS",
+        help="override every scenario's horizon",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument(

@@ -45,6 +45,33 @@ BROKEN = {
     "unknown action task": (lambda d: d["actions"][0]["tasks"].append("ghost"), "actions[0].tasks"),
     "unknown metric": (lambda d: d["criteria"][0].update(metric="vibes"), "criteria[0].metric"),
     "negative duration": (lambda d: d.update(duration=-1), "duration"),
+    "trigger on a task not in the action": (
+        lambda d: d["actions"][0].update(tasks=["ha"], until={"task": "alt", "below": 0.1}),
+        "actions[0].until[0].task",
+    ),
+    "trigger without a bound": (
+        lambda d: d["actions"][0].update(until={"task": "alt"}),
+        "actions[0].until[0]",
+    ),
+    "criterion action typo": (
+        lambda d: d["criteria"][0].update(action="lnad"),
+        "criteria[0].action",
+    ),
+    "task metric without a task": (
+        lambda d: d["criteria"].append({"metric": "final_error", "below": 0.1}),
+        "criteria[1]",
+    ),
+    "task metric on a task without its parameter": (
+        lambda d: d["criteria"].append(
+            {"metric": "final_attitude_error", "task": "alt", "below": 0.1}
+        ),
+        "criteria[1].task",
+    ),
+    "unknown robot": (lambda d: d.update(robot="nautilus"), "robot"),
+    "unknown arm": (lambda d: d.update(arm="octopus"), "arm"),
+    "unknown integration": (lambda d: d.update(integration="rk4"), "integration"),
+    "duplicate action": (lambda d: d["actions"].append(dict(d["actions"][0])), "actions[1].name"),
+    "unknown start field": (lambda d: d["start"].update(nu=[0] * 6), "start.nu"),
     "vector parameter size": (
         lambda d: d["tasks"].update(vp={"type": "vehicle_position", "goal": [1, 2]}),
         "tasks.vp.goal",
