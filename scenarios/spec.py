@@ -118,8 +118,10 @@ def load(name_or_path: str | Path) -> Scenario:
     return parse(data, path)
 
 
-def parse(data, path: Path) -> Scenario:
-    """Validate the parsed YAML ``data`` of ``path`` into a :class:`Scenario`."""
+def parse(data, path: str | Path = "<scenario>") -> Scenario:
+    """Validate the parsed YAML ``data`` (a dict) of the file ``path`` (used in error messages)
+    into a :class:`Scenario`."""
+    path = Path(path)
     err = _Errors(path)
     if not isinstance(data, dict):
         raise err("(top level)", "must be a mapping")
