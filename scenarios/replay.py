@@ -33,6 +33,11 @@ from .spec import Scenario
 FLOOR_COLOR, ROCK_COLOR, PIPE_COLOR, PATH_COLOR = 0xC2B280, 0x6B5B4B, 0x8A8A8A, 0xE0307A
 #: Seafloor mesh: margin around the mission's footprint (m) and grid points per side.
 FLOOR_MARGIN_M, FLOOR_GRID = 6.0, 61
+#: Camera distance scale: ``max(min, factor · extent of the vehicle's path)`` (m); the robot
+#: fills about a third of the view at the start.
+CAMERA_MIN_DISTANCE_M, CAMERA_EXTENT_FACTOR = 2.5, 0.8
+#: Camera direction from the scene centre (world frame): from the side (−y), a little above.
+CAMERA_DIRECTION = (0.35, -1.1, 0.45)
 #: The pipe's axis is not part of the scene model (centre and radius only): drawn along x_w.
 PIPE_LENGTH_M = 4.0
 
@@ -235,10 +240,10 @@ def _goal_frames(sc: Scenario) -> dict[str, np.ndarray]:
 
 
 def _camera(vis, extent: float) -> None:
-    """Camera behind-left and above the scene centre. The camera node is three.js's y-up frame
-    under meshcat's z-up world: world offset (x, y, z) is (x, z, −y) there."""
-    r = max(4.0, 1.2 * extent)
-    offset_world = np.array([-0.8, -0.9, 0.6]) * r
+    """Camera beside and above the scene centre (:data:`CAMERA_DIRECTION`). The camera node is
+    three.js's y-up frame under meshcat's z-up world: world offset (x, y, z) is (x, z, −y)."""
+    r = max(CAMERA_MIN_DISTANCE_M, CAMERA_EXTENT_FACTOR * extent)
+    offset_world = np.array(CAMERA_DIRECTION) * r
     position = [offset_world[0], offset_world[2], -offset_world[1]]
     vis["/Cameras/default/rotated/<object>"].set_property("position", [float(v) for v in position])
 
@@ -258,9 +263,11 @@ def record_pane(run: Run, stride: int) -> tuple[_Recorder, int, float]:
         raise ReplayError(f"{run.folder}: trajectory has no joint column(s) {missing}")
     recorder = _Recorder()
     vis = meshcat.Visualizer(window=recorder)
-    points = np.column_stack([cols["x"], cols["y"], cols["z"]])
+    points = np.vstack(  # everything the run visits: vehicle origin and tool
+        [np.column_stack([cols[f"{p}x"], cols[f"{p}y"], cols[f"{p}z"]]) for p in ("", "tool_")]
+    )
     center = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    extent = float(np.max(points.max(axis=0) - points.min(axis=0)))
+    extent = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))  # bbox diagonal
     _draw_scene(vis, run, center)
     _camera(vis, extent)
     for hidden in ("/Grid", "/Axes"):  # meshcat's floor grid sits at z = 0, far above ours

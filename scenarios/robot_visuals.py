@@ -37,7 +37,9 @@ def visual_model(model) -> pin.GeometryModel:
     vehicle_geom = pin.buildGeomFromUrdf(vehicle_model, vehicle_urdf, pin.VISUAL)
     urdf = spec.urdf()
     arm_model = pin.buildModelFromUrdf(str(urdf))
-    arm_geom = pin.buildGeomFromUrdf(arm_model, str(urdf), pin.VISUAL, _package_dirs(urdf))
+    arm_geom = pin.buildGeomFromUrdf(
+        arm_model, str(urdf), pin.VISUAL, package_dirs=_package_dirs(urdf)
+    )
     if spec.locked_joints:
         q_ref = pin.neutral(arm_model)
         values = spec.locked_values or [0.0] * len(spec.locked_joints)

@@ -183,3 +183,24 @@ def test_the_console_check_catches_a_script_error(browser, page, tmp_path):
     broken.write_text(page.read_text().replace("show(0);\nrequestAnimationFrame", "shwo(0);\nrAF"))
     errors = _open(browser, broken)
     assert errors and "shwo" in errors[0]["message"]
+
+
+@pytest.mark.parametrize("arm", ["panda", "xarm7"])
+def test_another_arm_is_drawn_from_its_urdf_meshes(arm):
+    import pinocchio as pin
+    from hqp.scenarios.robot_visuals import visual_model
+
+    from hqp import robots
+
+    model = robots.load("robust", arm=arm)
+    geom = visual_model(model)
+    meshes = [g.meshPath for g in geom.geometryObjects if g.meshPath.endswith((".dae", ".stl"))]
+    assert len(meshes) >= 7 and all(Path(m).is_file() for m in meshes)  # the arm's links
+    # the geometry hangs on the kinematic model's joints: the hand follows the flange
+    data, gdata = model.pin_model.createData(), pin.GeometryData(geom)
+    q = model.pinocchio_configuration(np.zeros(6), model.q0)
+    pin.forwardKinematics(model.pin_model, data, q)
+    pin.updateGeometryPlacements(model.pin_model, data, geom, gdata)
+    flange = model.kinematics(np.zeros(6), model.q0).vTe[:3, 3]
+    nearest = min(np.linalg.norm(M.translation - flange) for M in gdata.oMg)
+    assert nearest < 0.15
