@@ -12,7 +12,6 @@ import math
 import os
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import hqp
@@ -218,14 +217,6 @@ def _progress_bar(total: int, name: str, enabled: bool):
 
 
 def _replay(args: argparse.Namespace) -> int:
-    try:
-        with warnings.catch_warnings():  # meshcat imports pyzmq's deprecated ioloop module
-            warnings.simplefilter("ignore", DeprecationWarning)
-            import meshcat  # noqa: F401
-    except ImportError:
-        raise hqp.ConfigurationError(
-            "hqp replay needs meshcat: pip install 'hqp[replay]' (or pip install meshcat)"
-        ) from None
     from .replay import write_replay
 
     if len(args.run_dirs) > 2:

@@ -18,6 +18,7 @@ import base64
 import csv
 import json
 import re
+import warnings
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -301,6 +302,7 @@ def write_replay(
     if stride < 1:
         raise hqp.ConfigurationError(f"stride must be at least 1, got {stride}")
     runs = [read_run(f, scenario) for f in folders]
+    _require_meshcat()
     panes, frames, fps = [], 0, 0.0
     for k, run in enumerate(runs):
         recorder, n, rate = record_pane(run, stride)
@@ -323,6 +325,17 @@ def write_replay(
     except OSError as exc:
         raise hqp.ConfigurationError(f"cannot write {out}: {exc}") from None
     return ReplayPage(frames=frames, fps=fps, size_mb=len(html.encode()) / 1e6)
+
+
+def _require_meshcat() -> None:
+    try:
+        with warnings.catch_warnings():  # meshcat imports pyzmq's deprecated ioloop module
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat  # noqa: F401
+    except ImportError:
+        raise hqp.ConfigurationError(
+            "hqp replay needs meshcat: pip install 'hqp[replay]' (or pip install meshcat)"
+        ) from None
 
 
 def _page(panes: list[dict]) -> str:

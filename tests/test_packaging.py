@@ -24,6 +24,7 @@ def test_the_wheel_holds_only_the_hqp_top_level_name(tmp_path):
     assert {t for t in tops if not t.startswith("hqp")} == set()
     for data in ("hqp/robots/urdf/robust.urdf", "hqp/scenarios/q6.yaml", "hqp/py.typed"):
         assert data in names
+    assert "hqp/scenarios/replay_page.html" in names  # `hqp replay` from a wheel install
 
 
 def test_the_folders_are_the_hqp_sub_packages():
@@ -70,3 +71,16 @@ def test_no_file_of_the_repository_refers_to_the_shared_folder_beside_it():
 def test_the_licence_file_matches_the_declared_licence():
     assert "BSD 3-Clause" in (ROOT / "LICENSE").read_text()
     assert (ROOT / "hqp" / "py.typed").is_file()
+
+
+def test_the_metadata_declares_versions_classifiers_urls_and_extras():
+    meta = metadata.metadata("hqp")
+    classifiers = meta.get_all("Classifier")
+    assert "Programming Language :: Python :: 3.11" in classifiers
+    assert "Typing :: Typed" in classifiers
+    assert meta["Requires-Python"] == ">=3.10"
+    assert len(meta.get_all("Project-URL")) >= 2
+    extras = set(meta.get_all("Provides-Extra"))
+    assert {"test", "replay"} <= extras
+    requires = meta.get_all("Requires-Dist")
+    assert all(any(op in r for op in (">=", "==")) for r in requires)  # every dependency bounded
