@@ -10,12 +10,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-#: Pages whose Python blocks are executed (the pages written as guides; the others hold no code).
-PAGES = sorted(p.name for p in DOCS.glob("*.md"))
-FENCE = re.compile(r"```python\n(.*?)```", re.S)
 #: Pages written on other branches at the same time (numerics, performance, fidelity, scale): a
 #: link to one of them is accepted while it is absent, checked like any other once it exists.
 PARALLEL_PAGES = {"numerics.md", "performance.md", "fidelity.md", "scale.md"}
+PAGES = sorted(p.name for p in DOCS.glob("*.md"))
+#: Pages whose Python blocks are executed: the guides (the parallel pages test their own code).
+GUIDES = [p for p in PAGES if p not in PARALLEL_PAGES]
+FENCE = re.compile(r"```python\n(.*?)```", re.S)
 LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
 
 
@@ -23,7 +24,7 @@ def _blocks(page: str) -> list[str]:
     return FENCE.findall((DOCS / page).read_text())
 
 
-@pytest.mark.parametrize("page", [p for p in PAGES if _blocks(p)])
+@pytest.mark.parametrize("page", [p for p in GUIDES if _blocks(p)])
 def test_every_python_block_of_the_page_runs(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # examples write under ./runs
     namespace: dict = {"__name__": f"docs_{page}"}
