@@ -17,6 +17,7 @@ per scenario × solver), ``optimality.csv`` (one row per scenario × solver × l
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 import shlex
@@ -243,9 +244,8 @@ def run_bench(
                 if getattr(bar, "lines", False):
                     n_done = len(result.records)
                     n_all = len(scenario_list) * len(selection.solvers)
-                    status = record.row["error"] or (
-                        "pass" if record.row.get("success") else "fail"
-                    )
+                    verdict = {True: "pass", False: "fail"}.get(record.row.get("success"))
+                    status = record.row["error"] or verdict or "not judged"
                     elapsed = time.perf_counter() - start
                     print(
                         f"[{n_done}/{n_all}] {sc.name} · {name}: {status} "
@@ -322,6 +322,39 @@ class _NoBar:
         pass
 
 
+#: Trajectories (without their steps) of this process's runs, by (scenario, solver, steps):
+#: the baselines of comparison criteria (q9 and q8-single-phase compare with q8).
+_RUNS: dict = {}
+
+
+@functools.cache
+def _baseline_names() -> frozenset:
+    return frozenset(c.baseline for n in spec.scenario_names() for c in spec.load(n).criteria)
+
+
+def _judge(row: dict, sc, traj, solver: str) -> None:
+    """Criteria with their baselines, "reached at" times, and no verdict on a shortened horizon
+    (docs/fidelity.md): ``success`` and ``pass_*`` are None when the run is not judged."""
+    import dataclasses
+
+    from hqp.scenarios import criteria
+
+    steps = traj.columns["t"].size
+    if sc.name in _baseline_names():
+        _RUNS[sc.name, solver, steps] = dataclasses.replace(traj, steps=[])
+    baselines = {c.baseline: _RUNS.get((c.baseline, solver, steps)) for c in sc.criteria}
+    baselines = {k: v for k, v in baselines.items() if k is not None and v is not None}
+    results = criteria.evaluate_all(sc, traj, solver, baselines)
+    judged = criteria.judged(traj, sc.duration, sc.dt)
+    for r in results:
+        key = metrics.slug(r["name"])
+        row[f"crit_{key}"], row[f"reached_{key}"] = r["value"], r["reached_at"]
+        row[f"pass_{key}"] = r["passed"] if judged else None
+    row["judged"] = judged
+    row["success"] = all(r["passed"] for r in results) if judged else None
+    row["criteria_passed"] = f"{sum(r['passed'] for r in results)}/{len(results)}"
+
+
 def _run_one(sc, name, horizon, quick, every, bar):
     """Run one (scenario, solver); return its :class:`Record` and trajectory (None on error)."""
     from hqp.scenarios.simulator import Simulation
@@ -360,6 +393,7 @@ def _run_one(sc, name, horizon, quick, every, bar):
     bar.update(max(0, n_steps - done))  # the mission may end before the horizon
     wall = time.perf_counter() - wall_start
     row = {**base, **metrics.run_metrics(traj, sc)}
+    _judge(row, sc, traj, name)
     row["hierarchy_rows"], row["hierarchy_levels"] = metrics.hierarchy_size(traj.steps)
     bar.set_postfix_str(f"{sc.name} · {name} · optimality", refresh=False)
     references = [solver for _, solver in solvers.references_for(name)]

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 
 import hqp
 
-from . import spec
+from . import criteria, spec
 from .report import summarize, write_trajectory_csv
 
 
@@ -48,14 +49,22 @@ def _run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     write_trajectory_csv(traj, args.out / "trajectory.csv")
     summary = summarize(scenario, args.solver, traj, wall)
+    # comparisons run their baseline mission; a shortened horizon is not judged (docs/fidelity.md)
+    summary["criteria"] = criteria.evaluate_all(scenario, traj, args.solver)
+    summary["judged"] = criteria.judged(traj, scenario.duration, scenario.dt)
+    summary["passed"] = all(c["passed"] for c in summary["criteria"])
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     if args.plots:
         from .plots import plot_run
 
         plot_run(traj, scenario, args.out, label=args.solver)
-    status = "PASS" if summary["passed"] else "FAIL"
+    status = ("PASS" if summary["passed"] else "FAIL") if summary["judged"] else "NOT JUDGED"
     print(f"{scenario.name} with {args.solver}: {status} ({wall:.1f} s wall)")
     for c in summary["criteria"]:
-        mark = "ok " if c["passed"] else "BAD"
-        print(f"  [{mark}] {c['name']}: {c['value']:.4g} ({c['op']} {c['threshold']:g})")
-    return 0
+        mark = "ok " if c["passed"] else ("BAD" if summary["judged"] else " - ")
+        t = c["reached_at"]
+        reached = f", reached at t = {t:.2f} s" if math.isfinite(t) else ""
+        print(f"  [{mark}] {c['name']}: {c['value']:.4g} ({c['op']} {c['threshold']:g}){reached}")
+    if not summary["judged"]:
+        print("  (shortened horizon: the criteria speak of the whole mission; verdict not judged)")
+    return 0 if summary["passed"] or not summary["judged"] else 1

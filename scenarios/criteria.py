@@ -4,6 +4,19 @@ A criterion reads ``metric`` (optionally restricted to one ``action`` and/or to
 ``after ≤ t < before``, and for task metrics to one ``task``), and passes when the value is
 ``below`` or ``above`` its threshold. Criteria are the same for every solver; a failed
 criterion is reported, never adjusted.
+
+A criterion with a ``baseline`` (a scenario name) is a **comparison**: its value is the
+metric of this run minus the same metric of the baseline mission run with the same solver on
+the same horizon (:func:`evaluate_all` runs it); without the baseline run it is *not judged*
+(value NaN, not passed).
+
+Two facts beside the verdict (docs/fidelity.md):
+
+* :meth:`Criterion.reached_at` — for the ``final_*`` metrics, the first time from which the
+  per-step value meets the threshold until the end of the selection: "goal reached at t".
+* :func:`judged` — criteria speak of the whole mission, so a run on a shortened horizon (the
+  quick bench, ``hqp run --quick``) that neither covered the scenario's duration nor
+  completed its mission is *not judged*: its values are shown, its verdict is not.
 """
 
 from __future__ import annotations
@@ -11,6 +24,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+#: Relative slack when deciding that a run covered its scenario's horizon (one step of 5 ms
+#: is lost to rounding of ``duration / dt``).
+HORIZON_SLACK_STEPS = 1
 
 
 @dataclass(frozen=True)
@@ -24,10 +41,23 @@ class Criterion:
     after: float | None = None
     before: float | None = None
     why: str = ""
+    baseline: str | None = None  # scenario name: the value is this run's minus the baseline's
 
-    def evaluate(self, traj) -> dict:
+    def value(self, traj, baseline_traj=None) -> float:
+        """The metric on ``traj`` (minus its value on ``baseline_traj`` for a comparison)."""
         value = float(METRICS[self.metric](traj, self))
-        passed = value < self.threshold if self.op == "below" else value > self.threshold
+        if self.baseline is None:
+            return value
+        if baseline_traj is None:
+            return float("nan")
+        return value - float(METRICS[self.metric](baseline_traj, self))
+
+    def passes(self, value: float) -> bool:
+        return bool(value < self.threshold if self.op == "below" else value > self.threshold)
+
+    def evaluate(self, traj, baseline_traj=None) -> dict:
+        value = self.value(traj, baseline_traj)
+        judged = self.baseline is None or baseline_traj is not None
         return {
             "name": self.name,
             "metric": self.metric,
@@ -35,12 +65,60 @@ class Criterion:
             "action": self.action,
             "after": self.after,
             "before": self.before,
+            "baseline": self.baseline,
             "value": value,
             "op": self.op,
             "threshold": self.threshold,
-            "passed": bool(passed),
+            "passed": judged and self.passes(value),
+            "judged": judged,
+            "reached_at": self.reached_at(traj),
             "why": self.why,
         }
+
+    def reached_at(self, traj) -> float:
+        """First time (s) from which a ``final_*`` criterion's per-step value meets the
+        threshold up to the end of the selection; NaN for other metrics, for comparisons, or
+        when the value does not meet it at the end."""
+        series = SERIES.get(self.metric)
+        if series is None or self.baseline is not None:
+            return float("nan")
+        t, values = series(traj, self)
+        if t.size == 0:
+            return float("nan")
+        ok = values < self.threshold if self.op == "below" else values > self.threshold
+        if not ok[-1]:
+            return float("nan")
+        failing = np.flatnonzero(~ok)
+        return float(t[0] if failing.size == 0 else t[failing[-1] + 1])
+
+
+def judged(traj, duration: float, dt: float) -> bool:
+    """Whether a run's verdict counts: it covered the scenario's ``duration`` (s) or its
+    mission completed."""
+    steps = traj.columns["t"].size
+    return bool(traj.complete or steps + HORIZON_SLACK_STEPS >= int(round(duration / dt)))
+
+
+def evaluate_all(scenario, traj, solver: str | None = None, baselines=None) -> list[dict]:
+    """Every criterion of ``scenario`` on ``traj``. A comparison criterion uses
+    ``baselines[name]`` if given, else runs the baseline scenario with ``solver`` (a
+    :func:`make_solver` name) on ``traj``'s horizon; with neither it is not judged."""
+    baselines = dict(baselines or {})
+    results = []
+    for c in scenario.criteria:
+        if c.baseline is not None and c.baseline not in baselines and solver is not None:
+            baselines[c.baseline] = run_baseline(c.baseline, solver, traj, scenario.dt)
+        results.append(c.evaluate(traj, baselines.get(c.baseline) if c.baseline else None))
+    return results
+
+
+def run_baseline(name: str, solver: str, traj, dt: float):
+    """Run scenario ``name`` with ``solver`` for as long as ``traj`` lasted."""
+    from . import spec
+    from .simulator import Simulation, make_solver
+
+    duration = traj.columns["t"].size * dt
+    return Simulation(spec.load(name), make_solver(solver)).run(duration)
 
 
 def _mask(traj, c: Criterion) -> np.ndarray:
@@ -221,6 +299,100 @@ def max_joint_speed(traj, c):
     return np.max(np.abs(qd)) if qd.size else np.nan
 
 
+def _series(column_of):
+    """A per-step series (t, value) over the criterion's selection, from a column name."""
+
+    def series(traj, c):
+        m = _mask(traj, c)
+        return traj.columns["t"][m], traj.columns[column_of(traj, c)][m]
+
+    return series
+
+
+def _attitude_error_series(traj, c):
+    from .tasks import rot
+
+    idx = np.flatnonzero(_mask(traj, c))
+    goal = rot(*np.asarray(traj.task_params[c.task]["goal"], float)[3:])
+    values = np.array(
+        [
+            np.arccos(np.clip((np.trace(goal.T @ _vehicle_rotation(traj, i)) - 1.0) / 2.0, -1, 1))
+            for i in idx
+        ]
+    )
+    return traj.columns["t"][idx], values
+
+
+def _horizontal_error_series(traj, c):
+    m = _mask(traj, c)
+    params = traj.task_params[c.task]
+    goal = np.asarray(params["goal"] if "goal" in params else params["target"], float)
+    p = np.column_stack([traj.columns["x"][m], traj.columns["y"][m]])
+    return traj.columns["t"][m], np.linalg.norm(p - goal[:2], axis=1)
+
+
+#: Per-step series behind the ``final_*`` metrics (the metric is the series' last value).
+SERIES = {
+    "final_error": _series(_task_column),
+    "final_clearance": _series(lambda traj, c: "clearance"),
+    "final_altitude": _series(lambda traj, c: "altitude"),
+    "final_tilt": _series(lambda traj, c: "tilt"),
+    "final_attitude_error": _attitude_error_series,
+    "final_horizontal_error": _horizontal_error_series,
+}
+
+
+def max_activation(traj, c):
+    """Largest total activation (mean over rows) of ``task`` over the selection."""
+    return np.nanmax(_select(traj, c, f"a_{c.task}"))
+
+
+def min_activation(traj, c):
+    """Smallest total activation (mean over rows) of ``task`` over the selection."""
+    return np.nanmin(_select(traj, c, f"a_{c.task}"))
+
+
+def vertical_rise(traj, c):
+    """Vehicle height gained (m) from the selection's first step to its last (world z up)."""
+    z = _select(traj, c, "z")
+    return z[-1] - z[0]
+
+
+def horizontal_displacement(traj, c):
+    """Largest horizontal distance (m) of the vehicle from its position at the selection's
+    first step."""
+    m = _mask(traj, c)
+    p = np.column_stack([traj.columns["x"][m], traj.columns["y"][m]])
+    return np.max(np.linalg.norm(p - p[0], axis=1)) if p.size else np.nan
+
+
+def error_decrease(traj, c):
+    """How much ``task``'s error fell over the selection: first value minus last."""
+    e = _select(traj, c, _task_column(traj, c))
+    return e[0] - e[-1]
+
+
+def max_altitude_error(traj, c):
+    """Largest |sensed altitude − true vertical clearance| (m) where the sensor has a hit."""
+    a, h = _select(traj, c, "altitude"), _select(traj, c, "clearance")
+    ok = np.isfinite(a) & np.isfinite(h)
+    return np.max(np.abs(a[ok] - h[ok])) if ok.any() else np.nan
+
+
+def tool_spread_share_along_disturbance(traj, c):
+    """Share (0–1) of the tool position's variance over the selection that lies along the
+    disturbance direction (the principal direction of the logged world disturbance)."""
+    m = _mask(traj, c)
+    d = np.column_stack([traj.columns[k][m] for k in ("dvx", "dvy", "dvz")])
+    p = np.column_stack([traj.columns[k][m] for k in ("tool_x", "tool_y", "tool_z")])
+    if p.shape[0] < 2 or not np.any(d):
+        return np.nan
+    axis = np.linalg.svd(d, full_matrices=False)[2][0]
+    centred = p - p.mean(axis=0)
+    total = np.sum(centred**2)
+    return float(np.sum((centred @ axis) ** 2) / total) if total > 0 else np.nan
+
+
 METRICS = {
     f.__name__: f
     for f in (
@@ -246,5 +418,12 @@ METRICS = {
         max_vehicle_speed_settled,
         vehicle_displacement,
         max_joint_speed,
+        max_activation,
+        min_activation,
+        vertical_rise,
+        horizontal_displacement,
+        error_decrease,
+        max_altitude_error,
+        tool_spread_share_along_disturbance,
     )
 }

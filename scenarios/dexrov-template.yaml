@@ -10,7 +10,9 @@ description: >
   precision (tests/test_templates.py checks it against an independent transcription of the
   course main loop). The goal is 6.3 m away and the tool reference is saturated at 0.2 m/s, so
   the course's 15 s horizon covers about half of the approach: the criteria check that the tool
-  closes in at the saturated rate with the vehicle level and the arm dexterous, not arrival.
+  closes in at the saturated rate with the vehicle level, not arrival. No criterion on
+  manipulability: mu starts at 0.154 and stays above 0.131 even with the manipulability task
+  removed (measured, cascade), far from its 0.05 activation, so it could not fail here.
 robot: dexrov
 duration: 15.0
 quick_duration: 3.0
@@ -44,9 +46,3 @@ criteria:
     why: >
       The horizontal-attitude activation Inc(0.025, 0.1) is fully on at 0.1 rad, so the tilt
       the tool task induces (the vehicle's rotation helps turn the tool) must stay below it.
-  - name: arm stays dexterous
-    metric: min_manipulability
-    above: 0.05
-    why: >
-      μ starts at 0.154; the manipulability task switches on below 0.05 (Dec(0.02, 0.05)), so a
-      sound run never needs it on this short approach.

@@ -43,3 +43,11 @@ criteria:
       the safety task is fully active from 0.1 rad (iCAT Inc(0.025, 0.1); QP bound
       d|phi|/dt <= 0.1(0.1 - |phi|)), so the tilt settles at about 0.1 rad; 0.15 rad leaves room
       for the overshoot of the activation ramp and fails if the vehicle pitches towards pi/2.
+  - name: horizontal attitude NOT fully met either
+    metric: final_error
+    task: horizontal_attitude
+    above: 0.025
+    why: >
+      the report's compromise: "neither one is fully satisfied". The horizontal attitude error
+      (the tilt |phi|) must end above 0.025 rad, where the task's activation Inc(0.025, 0.1)
+      leaves zero: the task is still active, not satisfied. With a level goal (q1) it ends at 0.

@@ -19,7 +19,10 @@ tasks:
   vehicle_position:
     type: vehicle_position
     goal: [-1.94, 10.66, -29.27, 0.0, 0.0, 0.0]
-  preferred_shape: {type: preferred_arm_shape}
+  preferred_shape:  # as q9: report Q9.2 and the author's uvms.pas, all seven joints
+    type: preferred_arm_shape
+    gain: 0.2
+    q_pref: [-0.0031, 1.2586, 0.0128, -1.2460, 0.0, 0.0, 0.0]
   tool_position:
     type: tool_position
     goal_position: [-1.94, 10.66, -30.87]
@@ -42,8 +45,9 @@ criteria:
   - name: tool no longer held still
     metric: tool_position_spread
     after: 35.0
-    above: 0.02
+    above: 0.1
     why: >
-      Report Q10.3: with a too large disturbance the tool position becomes variable. The tool
-      spread over the same window must exceed the 2 cm bound q10-small meets: the vehicle's
-      ±0.8 m excursion along the disturbance exceeds the arm's reach around the goal.
+      Report Q10.3: with a too large disturbance the tool position becomes variable. Were the
+      tool still held, its spread would grow at most in proportion to the disturbance: five
+      times q10-small's 2 cm bound is 0.1 m. Above it, the arm no longer absorbs the vehicle's
+      ±0.8 m excursion along the disturbance.

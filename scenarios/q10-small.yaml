@@ -22,7 +22,10 @@ tasks:
   vehicle_position:
     type: vehicle_position
     goal: [-1.94, 10.66, -29.27, 0.0, 0.0, 0.0]
-  preferred_shape: {type: preferred_arm_shape}
+  preferred_shape:  # as q9: report Q9.2 and the author's uvms.pas, all seven joints
+    type: preferred_arm_shape
+    gain: 0.2
+    q_pref: [-0.0031, 1.2586, 0.0128, -1.2460, 0.0, 0.0, 0.0]
   tool_position:
     type: tool_position
     goal_position: [-1.94, 10.66, -30.87]
@@ -58,3 +61,12 @@ criteria:
     below: 0.02
     why: >
       Held still is not enough: the tool must also stay within 2 cm of the goal itself.
+  - name: arm joint rates stay physical
+    metric: max_joint_speed
+    action: manipulation
+    below: 1.0
+    why: >
+      Report Q10.2 shows the arm velocities absorbing the disturbance: the vehicle is carried at
+      up to 0.2 m/s, which a dexterous arm compensates with joint rates of a few tenths of a
+      rad/s. 1 rad/s is the bound of the ROBUST manipulation missions; a spike beyond it means
+      the arm went through a near-singular configuration to hold the tool.

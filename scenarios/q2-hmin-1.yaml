@@ -5,26 +5,24 @@ description: >
   from [48.5, 11.5] to [50, -12.5], with the minimum altitude task on top of horizontal attitude
   and vehicle position. With h_min = 1 m the task only activates over the ridge (0.81 m below the cruise depth at
   y ~ 0): the vehicle climbs over it and then reaches its goal, which is 3.42 m above the floor.
-  The altitude is the sensor's projected range (flat-floor assumption, Q2.4) and the
-  task's Jacobian ignores the floor slope, so the damper only reacts after the floor rose: the
-  report's safety buffer (Q2.2) raises the activation band and the QP damper by buffer = 1 m.
-  The ridge's flanks have slopes up to 1.48, i.e. the floor rises up to 0.74 m/s under the
-  vehicle at the 0.5 m/s cruise speed; a damper of gain 1/s trails that by 0.74 m, less than the
-  buffer. The climb rate is capped at 1 m/s (above the 0.74 m/s needed on the ridge). Without the
-  buffer (gain 0.5) the cascaded QP dipped 0.21 m below h_min = 1 m on the ridge.
+  The minimum altitude task is the report's (Q2.2): reference 0.2(h_min - a) + 1 (gain 0.2 and
+  bias 1 m/s from the author's code, ComputeTaskReferences.m: `0.2*(ma-a)+1`), activation
+  Dec(h_min, h_min + 0.5) over [h_min, h_min + 0.5] (report; ComputeActivationFunctions.m), no
+  safety buffer. The QP bound is built from the same reference and band (docs/fidelity.md):
+  free above h_min + 0.5, a_dot >= 0.2(h_min - a) + 1 at full activation.
+  The altitude is the sensor's projected range (flat-floor assumption, Q2.4).
 robot: robust
 duration: 70.0
 quick_duration: 4.0
 start:
   eta: [48.5, 11.5, -33.0, 0.0, 0.0, -1.5707963267948966]
 tasks:
-  minimum_altitude:
+  minimum_altitude:  # report Q2.2 / author's code: gain 0.2, bias 1, band [h_min, h_min + 0.5]
     type: minimum_altitude
     h_min: 1.0
+    gain: 0.2
+    bias: 1.0
     delta: 0.5
-    buffer: 1.0
-    gain: 1.0
-    saturation: 1.0
   horizontal_attitude: {type: horizontal_attitude}
   vehicle_position:
     type: vehicle_position
@@ -47,6 +45,16 @@ criteria:
     task: vehicle_position
     below: 0.05
     why: >
-      the goal lies 3.42 m above the floor, above h_min + buffer + delta = 2.5 m, so nothing
+      the goal lies 3.42 m above the floor, above h_min + 0.5 = 1.5 m, so nothing
       conflicts with it at the end: 24 m at 0.5 m/s (~50 s) then the 2 s time constant of the
       position task; within 70 s the error is well below 5 cm.
+  - name: task not active at first
+    metric: max_activation
+    task: minimum_altitude
+    before: 10.0
+    below: 0.01
+    why: >
+      Report Q2.3: with 1 m "the vehicle immediately moves towards its goal, as the minimum
+      altitude task is not activated in the first few seconds". The clearance starts at 2.85 m,
+      above the band [1, 1.5] m, and the ridge is ~20 s away: over the first 10 s the task's
+      activation must stay below 0.01 (it is 1 from the start with 5 or 10 m).

@@ -6,26 +6,24 @@ description: >
   and vehicle position. With h_min = 10 m the task is active from the start (2.85 m of clearance): the vehicle climbs
   at the capped rate while it travels, keeps at least h_min over the whole route and cannot
   descend to the goal, which is only 3.42 m above the floor.
-  The altitude is the sensor's projected range (flat-floor assumption, Q2.4) and the
-  task's Jacobian ignores the floor slope, so the damper only reacts after the floor rose: the
-  report's safety buffer (Q2.2) raises the activation band and the QP damper by buffer = 1 m.
-  The ridge's flanks have slopes up to 1.48, i.e. the floor rises up to 0.74 m/s under the
-  vehicle at the 0.5 m/s cruise speed; a damper of gain 1/s trails that by 0.74 m, less than the
-  buffer. The climb rate is capped at 1 m/s (above the 0.74 m/s needed on the ridge). Without the
-  buffer (gain 0.5) the cascaded QP dipped 0.21 m below h_min = 1 m on the ridge.
+  The minimum altitude task is the report's (Q2.2): reference 0.2(h_min - a) + 1 (gain 0.2 and
+  bias 1 m/s from the author's code, ComputeTaskReferences.m: `0.2*(ma-a)+1`), activation
+  Dec(h_min, h_min + 0.5) over [h_min, h_min + 0.5] (report; ComputeActivationFunctions.m), no
+  safety buffer. The QP bound is built from the same reference and band (docs/fidelity.md):
+  free above h_min + 0.5, a_dot >= 0.2(h_min - a) + 1 at full activation.
+  The altitude is the sensor's projected range (flat-floor assumption, Q2.4).
 robot: robust
 duration: 90.0
 quick_duration: 4.0
 start:
   eta: [48.5, 11.5, -33.0, 0.0, 0.0, -1.5707963267948966]
 tasks:
-  minimum_altitude:
+  minimum_altitude:  # report Q2.2 / author's code: gain 0.2, bias 1, band [h_min, h_min + 0.5]
     type: minimum_altitude
     h_min: 10.0
+    gain: 0.2
+    bias: 1.0
     delta: 0.5
-    buffer: 1.0
-    gain: 1.0
-    saturation: 1.0
   horizontal_attitude: {type: horizontal_attitude}
   vehicle_position:
     type: vehicle_position
@@ -60,3 +58,20 @@ criteria:
       conflict, so the vehicle still crosses the 24 m and ends above the goal. It is slow at the
       end because the saturation scales the whole linear reference by the large vertical error;
       1 m is far from the 24 m start distance.
+  - name: task active at once
+    metric: min_activation
+    task: minimum_altitude
+    before: 0.5
+    above: 0.99
+    why: >
+      Report Q2.3: with 5 or 10 m "the minimum altitude task is immediately activated". The
+      clearance starts at 2.85 m, below h_min, where Dec(h_min, h_min + 0.5) is 1: over the
+      first 0.5 s the activation must stay above 0.99 (it is 0 with h_min = 1 m).
+  - name: vehicle climbs at once
+    metric: vertical_rise
+    before: 3.0
+    above: 1.0
+    why: >
+      Report Q2.3: "leading to the vehicle increasing its altitude". Below h_min the reference
+      is 0.2(h_min - a) + 1 >= 1 m/s, so in the first 3 s the vehicle must rise more than 1 m
+      (it stays at the cruise depth with h_min = 1 m).

@@ -5,6 +5,12 @@ description: >
   -0.06 rad) the vehicle lands with one action: the horizontal attitude safety task on top, the
   altitude task (altitude regulated to zero, equality) below it. The action ends when the
   sensed altitude is below 0.1 m; the mission then stops.
+  No "level" criterion: the start tilt 0.06 rad is inside the horizontal-attitude band
+  and nothing in this landing tilts the vehicle (the altitude task has no angular rows):
+  with the horizontal-attitude task removed the tilt stays 0.06 rad all the same
+  (measured, cascade), so such a criterion could not fail. No "landed" criterion either:
+  the landing trigger is the altitude below 0.1 m, so a completed landing is a landing
+  (docs/fidelity.md).
 robot: robust
 duration: 30.0
 quick_duration: 3.0
@@ -25,16 +31,3 @@ criteria:
     why: >
       the landing trigger (altitude < 0.1 m) must fire within the 30 s horizon; from 2.2 m at
       gain 0.5 (0.5 m/s saturation) it takes ~6 s.
-  - name: landed
-    metric: final_clearance
-    below: 0.1
-    why: >
-      the true vertical clearance z - z_floor at the end (the floor is flat here, so it equals
-      the sensed altitude); the exercise's landing threshold.
-  - name: level throughout
-    metric: max_tilt
-    below: 0.1
-    why: >
-      the horizontal attitude task keeps the tilt below 0.1 rad (its full-activation threshold
-      and QP bound); the start tilt 0.06 rad is inside that tolerance, so the vehicle must never
-      tilt more while descending.

@@ -7,6 +7,12 @@ description: >
   (horizontal attitude, altitude), which ends below 0.1 m of altitude. The switch is phased over
   the 1 s transition time: iCAT ramps the entering/leaving tasks' activations (Q4.2), the
   cascaded QP blends the two actions' solutions; either way the command has no step.
+  No "level" criterion: the start tilt 0.06 rad is inside the horizontal-attitude band
+  and nothing in this landing tilts the vehicle (the altitude task has no angular rows):
+  with the horizontal-attitude task removed the tilt stays 0.06 rad all the same
+  (measured, cascade), so such a criterion could not fail. No "landed" criterion either:
+  the landing trigger is the altitude below 0.1 m, so a completed landing is a landing
+  (docs/fidelity.md).
 robot: robust
 duration: 60.0
 quick_duration: 8.0
@@ -33,14 +39,6 @@ criteria:
     why: >
       the waypoint (2.4 m away, ~9 s) and the landing (2.2 m, ~8 s) must both complete within
       the 60 s horizon.
-  - name: landed
-    metric: final_altitude
-    below: 0.1
-    why: the exercise's landing threshold (the sensed altitude; the floor is flat here).
-  - name: level at touchdown
-    metric: final_tilt
-    below: 0.1
-    why: the horizontal attitude task's tolerance (full activation / QP bound at 0.1 rad).
   - name: smooth switch
     metric: max_command_jump
     action: landing

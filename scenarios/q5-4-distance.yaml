@@ -8,6 +8,12 @@ description: >
   1.2-1.35 m is where, by an offline optimisation of the arm configuration, the tool can reach
   the rock centre pointing down. Then the same manipulation action as q5-4-no-distance (vehicle
   null velocity, tool position) brings the tool onto the rock.
+  No joint-rate criterion: the goal is within reach, and every solver, the undamped cascade
+  included, keeps the joint rates near 0.2 rad/s (measured, full benchmark), so a 1 rad/s line
+  could not fail here; it is kept where the arm does meet a singularity (q5-4-no-distance, q7).
+  Deviation from the report (stated): the arm reaches the rock only by taking joint 6 past its
+  lower limit -1.65 rad, by 0.05-0.07 rad (nothing limits the joints before Q7); q7 adds the
+  joint-limit task, which costs it ~2.5-3 cm of tool error.
 robot: robust
 duration: 50.0
 quick_duration: 4.0
@@ -74,13 +80,3 @@ criteria:
       horizontal distance of the vehicle from the rock at the end (the vehicle is still during
       manipulation): the distance task must have brought it inside the reachable window
       (<= 1.35 m) instead of the 1.73 m of the waypoint.
-  - name: arm joint rates stay physical
-    metric: max_joint_speed
-    action: manipulation
-    below: 1.0
-    why: >
-      largest commanded joint rate during manipulation (rad/s). The tool reference is saturated
-      at 0.2 m/s and 0.2 rad/s; away from singularities the arm follows it with joint rates of a
-      few tenths of a rad/s (~0.2 observed), and the report describes the unreachable case as
-      the arm staying stretched towards the rock. 1 rad/s fails a solution that blows up near a
-      kinematic singularity (joint rates ~ 1/sigma).

@@ -38,6 +38,15 @@ actions:
   - name: manipulation
     tasks: [vehicle_null_velocity, tool]
 criteria:
+  - name: tool moves towards the rock
+    metric: error_decrease
+    task: tool
+    action: manipulation
+    above: 0.1
+    why: >
+      Report Q5.4: "the end-effector moves towards the target" but "stays elongated". The tool
+      starts the manipulation 0.31 m from the rock centre and the closest the arm can bring it
+      is ~0.13 m: the error must fall by more than 0.1 m. An idle arm (tool gain 0) gives 0.
   - name: landed, then manipulation started
     metric: actions_completed
     above: 1.5

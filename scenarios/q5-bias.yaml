@@ -8,6 +8,12 @@ description: >
   whatever the gain: 0.57 rad are corrected in ~3 s, well before the ~7.5 s landing ends. For
   the cascaded QP the bias enters the inequality bound theta_dot <= -(gain(theta - theta_low) +
   bias min(1, theta/bias_width)) the same way.
+  No "level" criterion: the start tilt 0.06 rad is inside the horizontal-attitude band
+  and nothing in this landing tilts the vehicle (the altitude task has no angular rows;
+  the alignment task levels x_v as it turns it towards the rock, final tilt 0.017 rad with
+  gain 0.5, 0.055 with gain 0.02 — the horizontal-attitude task plays no part in it), so such a criterion could not fail. No "landed" criterion either:
+  the landing trigger is the altitude below 0.1 m, so a completed landing is a landing
+  (docs/fidelity.md).
 robot: robust
 duration: 40.0
 quick_duration: 4.0
@@ -41,14 +47,6 @@ criteria:
     why: >
       the waypoint trigger (position error < 5 cm, ~9 s) and the landing trigger (altitude
       < 0.1 m, ~8 s later) must both fire within the 40 s horizon.
-  - name: landed
-    metric: final_clearance
-    below: 0.1
-    why: the exercise's landing threshold, on the true clearance (the floor is flat at -40.2 here).
-  - name: level at touchdown
-    metric: final_tilt
-    below: 0.1
-    why: the horizontal attitude task's tolerance (full activation / QP bound at 0.1 rad).
   - name: x_v points at the rock at touchdown
     metric: final_error
     task: alignment

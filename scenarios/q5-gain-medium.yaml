@@ -5,6 +5,12 @@ description: >
   with the alignment gain reduced to 0.1: the misalignment now decays with a ~10 s time
   constant, longer than the ~7.5 s landing, and the landing trigger (altitude only) does not
   wait for it. The vehicle turns part of the way and lands with x_v missing the rock.
+  No "level" criterion: the start tilt 0.06 rad is inside the horizontal-attitude band
+  and nothing in this landing tilts the vehicle (the altitude task has no angular rows;
+  the alignment task levels x_v as it turns it towards the rock, final tilt 0.017 rad with
+  gain 0.5, 0.055 with gain 0.02 — the horizontal-attitude task plays no part in it), so such a criterion could not fail. No "landed" criterion either:
+  the landing trigger is the altitude below 0.1 m, so a completed landing is a landing
+  (docs/fidelity.md).
 robot: robust
 duration: 40.0
 quick_duration: 4.0
@@ -38,14 +44,6 @@ criteria:
     why: >
       the waypoint trigger (position error < 5 cm, ~9 s) and the landing trigger (altitude
       < 0.1 m, ~8 s later) must both fire within the 40 s horizon.
-  - name: landed
-    metric: final_clearance
-    below: 0.1
-    why: the exercise's landing threshold, on the true clearance (the floor is flat at -40.2 here).
-  - name: level at touchdown
-    metric: final_tilt
-    below: 0.1
-    why: the horizontal attitude task's tolerance (full activation / QP bound at 0.1 rad).
   - name: lands misaligned (x_v misses the rock)
     metric: final_error
     task: alignment

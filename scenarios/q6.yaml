@@ -9,6 +9,12 @@ description: >
   of Table 4, with which the rock is out of reach (q5-4-no-distance). Nothing limits the joints
   here: the arm reaches the rock with joint 6 slightly beyond its lower limit -1.65 rad, which
   is what Q7 adds the joint-limit task for.
+  No joint-rate criterion: the goal is within reach, and every solver, the undamped cascade
+  included, keeps the joint rates near 0.2 rad/s (measured, full benchmark), so a 1 rad/s line
+  could not fail here; it is kept where the arm does meet a singularity (q5-4-no-distance, q7).
+  Deviation from the report (stated): the arm reaches the rock only by taking joint 6 past its
+  lower limit -1.65 rad, by 0.05-0.07 rad (nothing limits the joints before Q7); q7 adds the
+  joint-limit task, which costs it ~2.5-3 cm of tool error.
 robot: robust
 duration: 50.0
 quick_duration: 4.0
@@ -85,13 +91,3 @@ criteria:
       with gain 0.2 (5 s time constant) over the ~33 s of manipulation, so a reachable goal ends
       within millimetres; 5 cm (1/6 of the rock radius) is the grasp tolerance used by every
       ROBUST manipulation scenario. Out of reach (q5-4-no-distance) the error stays above ~0.13 m.
-  - name: arm joint rates stay physical
-    metric: max_joint_speed
-    action: manipulation
-    below: 1.0
-    why: >
-      largest commanded joint rate during manipulation (rad/s). The tool reference is saturated
-      at 0.2 m/s and 0.2 rad/s; away from singularities the arm follows it with joint rates of a
-      few tenths of a rad/s (~0.2 observed), and the report describes the unreachable case as
-      the arm staying stretched towards the rock. 1 rad/s fails a solution that blows up near a
-      kinematic singularity (joint rates ~ 1/sigma).

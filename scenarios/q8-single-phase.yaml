@@ -45,7 +45,9 @@ criteria:
       the first 15 s; in q8 the arm does not move at all while navigating (< 0.001 rad).
   - name: dexterity lost on the way
     metric: min_manipulability
-    below: 0.1
+    baseline: q8
+    below: 0.0
     why: >
-      Reaching out during the transit stretches the arm: μ falls below the 0.1 that q8 keeps
-      throughout (q8's criterion "arm stays dexterous during manipulation").
+      Reaching out during the transit stretches the arm: the smallest manipulability of the run
+      minus q8's (the same mission with the navigation phase first, same solver and horizon)
+      must be negative. Without the transit phase difference (q8 against itself) it is 0.

@@ -8,7 +8,10 @@ description: >
   pipe, pointing down). When the vehicle is within 5 cm of the waypoint the mission switches,
   over 1 s, to floating manipulation (horizontal attitude, joint limits, dexterity, tool
   position), which turns the tool down and places it with the arm and small vehicle motions.
-  Compare with q8-single-phase (floating manipulation from the start).
+  Compare with q8-single-phase (floating manipulation from the start) and q9 (with the
+  preferred arm shape). No criterion on the manipulability here: the dexterity task only acts
+  below 0.05 and mu stays above 0.11 (measured), so a fixed line could not fail; q9 compares its
+  manipulability with this mission's instead (docs/fidelity.md).
 robot: dexrov
 duration: 45.0
 quick_duration: 3.0
@@ -69,12 +72,3 @@ criteria:
     why: >
       During manipulation the tool task may use some vehicle rotation; horizontal attitude (on
       top) bounds it at 0.1 rad (iCAT activation fully on at 0.1, QP damper limit 0.1).
-  - name: arm stays dexterous during manipulation
-    metric: min_manipulability
-    action: manipulation
-    above: 0.1
-    why: >
-      μ starts at 0.154 with the arm folded; placing the tool from just above its goal needs
-      only a moderate reconfiguration, so μ should stay above 0.1 (two thirds of the start,
-      twice the dexterity task's activation threshold 0.05). The same line is drawn in
-      q8-single-phase (expected below it) and in q9 (the shape task should keep μ higher).

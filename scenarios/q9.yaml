@@ -1,17 +1,24 @@
 name: q9
 title: "Q9: Q8 plus the preferred arm shape at the bottom (report Table 9, DexROV)"
 description: >
-  Table 9: the two actions of q8 with the optimisation objective "preferred arm shape" (first
-  four joints to q_pref = [−0.0031, 1.2586, 0.0128, −1.2460], gain 0.2) added at the bottom of
-  the floating-manipulation action. Safe waypoint navigation (horizontal attitude, vehicle
-  position) brings the vehicle 1.6 m above the tool goal; floating manipulation (horizontal
-  attitude, joint limits, dexterity, tool position, preferred shape) places the tool, pointing
-  down, 0.6 m above the pipe, using the redundancy left by the tool task to hold the shape.
-  The report (Q9.3) finds that the shape task keeps the manipulability higher than without it
-  (q8 is the variant without). Note: q_pref is the folded start posture, whose forearm hangs
-  vertically; with the tool pointing down the spherical wrist is then straight (q6 → 0, joints
-  5 and 7 aligned), so holding this shape costs dexterity here — the last criterion records
-  whether the report's finding holds.
+  Table 9: the two actions of q8 with the optimisation objective "preferred arm shape" added at
+  the bottom of the floating-manipulation action, as the report defines it (Q9, Q9.2) and its
+  author's code implements it: all seven joints, J = [I7 0], reference 0.2(q_pas - q), q_pas =
+  [-0.0031, 1.2586, 0.0128, -1.2460, 0, 0, 0] (InitUVMS.m `uvms.pas`, ComputeTaskReferences.m).
+  Safe waypoint navigation brings the vehicle 1.6 m above the tool goal; floating manipulation
+  places the tool, pointing down, 0.6 m above the pipe, with the remaining redundancy spent on
+  the shape. Report Q9.3: the shape task keeps the manipulability higher than without it (q8 is
+  the same mission without it) and changes the vehicle's path.
+  NOT REPRODUCED in this model (measured, full horizon): the smallest manipulability during
+  manipulation is 0.075 with the shape task against 0.114 in q8 (both solvers; at 30 s 0.087
+  against 0.130), so the comparison criterion fails for every solver and the exercise is not
+  counted as a pass. Why: q_pas ends with q5 = q6 = q7 = 0, a straight wrist whose joints 5 and 7
+  are aligned, i.e. the wrist singularity; holding it costs dexterity. The course template's
+  four-joint shape lowers it further (0.056, cascade). With the author's dexterity task instead
+  (always active, Dec(0, 1) on mu, reference 0.2(1 - mu)), iCAT keeps mu >= 0.154 in both
+  missions (final 0.1914 with the shape task, 0.1907 without) but then misses the shape
+  (1.9 rad) and the tool (0.15 m): the report's Figure 3 is not reproduced either way.
+  The vehicle's path does change (report Q9.3): it ends 0.65 m from where q8's ends.
 robot: dexrov
 duration: 45.0
 quick_duration: 3.0
@@ -25,7 +32,10 @@ tasks:
   vehicle_position:
     type: vehicle_position
     goal: [-1.94, 10.66, -29.27, 0.0, 0.0, 0.0]
-  preferred_shape: {type: preferred_arm_shape}
+  preferred_shape:  # report Q9/Q9.2 and the author's uvms.pas: all seven joints, gain 0.2
+    type: preferred_arm_shape
+    gain: 0.2
+    q_pref: [-0.0031, 1.2586, 0.0128, -1.2460, 0.0, 0.0, 0.0]
   tool_position:
     type: tool_position
     goal_position: [-1.94, 10.66, -30.87]
@@ -74,18 +84,23 @@ criteria:
     why: >
       During manipulation the tool task may use some vehicle rotation; horizontal attitude (on
       top) bounds it at 0.1 rad (iCAT activation fully on at 0.1, QP damper limit 0.1).
-  - name: arm held in the preferred shape
+  - name: arm brought to the preferred shape
     metric: final_error
     task: preferred_shape
-    below: 0.01
+    below: 0.05
     why: >
-      The shape (4 joints) fits in the redundancy the tool task leaves (13 − 6 − 1), so the
-      bottom task must be met at the end: ‖q1:4 − q_pref‖ below 0.01 rad.
+      The seven-joint shape starts 1.49 rad away (the start wrist q5..q7 = 0.014, -1.49, 0.014
+      against the report's 0, 0, 0). The tool takes 6 of the 13 velocities and the horizontal
+      attitude one more while the vehicle is tilted beyond 0.025 rad, so the bottom task cannot
+      be met exactly; ending within 0.05 rad (3 % of the start error) says it converged as far as
+      the redundancy allows. With the shape gain at 0 it stays at 1.49 rad.
   - name: manipulability kept higher with the shape task
     metric: min_manipulability
     action: manipulation
-    above: 0.1
+    baseline: q8
+    above: 0.0
     why: >
-      Report Q9.3: with the shape task the manipulability stays higher than without it. q8
-      (same mission, no shape task) keeps μ above 0.1 during manipulation (min ≈ 0.114 with
-      both solvers), so with the shape task μ must not fall below that line either.
+      Report Q9.3, tested as the report states it, a comparison: the smallest manipulability
+      during floating manipulation with the shape task minus the same in q8 (the same mission
+      without it), same solver and horizon. Above 0 means the shape task kept the arm more
+      dexterous.

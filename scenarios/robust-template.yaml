@@ -8,6 +8,9 @@ description: >
   (goal_rpy [0, pi, pi/2]) by the vehicle and the arm together, from the start
   [8.5, 38.5, -36, 0, -0.06, 0.5], for the course's 10 s. With the iCAT solver this run must
   reproduce the course simulator to numerical precision.
+  No criterion on manipulability: mu starts at 0.117 and stays above 0.104 even with the
+  manipulability task removed (measured, cascade), far from its 0.05 activation, so such a
+  criterion could not fail here (docs/fidelity.md).
 robot: robust
 duration: 10.0
 quick_duration: 2.0
@@ -28,7 +31,7 @@ criteria:
   - name: tool approaches the rock at the saturated rate
     metric: final_error
     task: tool_position
-    below: 3.3
+    below: 3.26
     why: >
       the tool starts 5.26 m from the rock centre; its reference is saturated at 0.2 m/s on the
       largest component, so an executed tool task closes at least 0.2 m/s along the error, i.e.
@@ -41,10 +44,3 @@ criteria:
       the horizontal attitude task is above the tool task: the tilt may not exceed its 0.1 rad
       tolerance (full iCAT activation / QP bound) even though the tool task pulls the vehicle
       down and forward; the start tilt is 0.06 rad.
-  - name: manipulability kept
-    metric: min_manipulability
-    above: 0.05
-    why: >
-      the manipulability task (top priority) acts when mu drops below 0.05 (iCAT Dec(0.02, 0.05)
-      / QP bound mu_dot >= 0.1(0.05 - mu)); starting at 0.117 the arm must never get closer to a
-      singularity than that.

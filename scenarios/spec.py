@@ -264,7 +264,8 @@ def _criteria(err, spec, tasks) -> list[Criterion]:
         if "task" in entry and entry["task"] not in tasks:
             raise err(f"{key}.task", f"unknown task {entry['task']!r}")
         extra = set(entry) - {
-            *("metric", "below", "above", "name", "task", "action", "after", "before", "why")
+            *("metric", "below", "above", "name", "task", "action", "after", "before", "why"),
+            "baseline",
         }
         if extra:
             raise err(f"{key}.{sorted(extra)[0]}", "unknown criterion field")
@@ -279,9 +280,17 @@ def _criteria(err, spec, tasks) -> list[Criterion]:
                 after=entry.get("after"),
                 before=entry.get("before"),
                 why=str(entry.get("why", "")),
+                baseline=_baseline(err, f"{key}.baseline", entry.get("baseline")),
             )
         )
     return out
+
+
+def _baseline(err, key, name) -> str | None:
+    """A comparison criterion's baseline: the name of a shipped scenario."""
+    if name is not None and str(name) not in scenario_names():
+        raise err(key, f"unknown baseline scenario {name!r}")
+    return None if name is None else str(name)
 
 
 def _coordination(err, spec) -> Coordination | None:

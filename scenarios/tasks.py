@@ -9,6 +9,12 @@ rows act on ``ẏ = [q̇ (7); v (3, in <v>); ω (3, in <v>)]``:
 * **iCAT** reads ``J`` with ``reference`` (the task reference rate ``ẋ``) and ``activation``
   (the internal bell activation times the mission's sequencing activation).
 
+**One band for both solvers** (docs/fidelity.md). An inequality task's QP bound is built from
+its iCAT reference ``r`` and internal activation ``A`` by :func:`banded_bound`: free (no bound)
+where ``A = 0``, ``r`` itself where ``A = 1``, and in between relaxed continuously,
+``r ∓ c(1 − A)/A`` with ``c`` = gain × band width. So a QP bound acts exactly where iCAT's task
+does — never outside its activation band — and moves continuously with the state.
+
 Gains are in 1/s, distances in m, angles in rad; the defaults are docs/tasks.md's.
 """
 
@@ -67,6 +73,27 @@ def rot(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+#: Below this internal activation an inequality task's QP bound is dropped (the relaxation
+#: c(1 − A)/A exceeds any rate the robot can reach long before: c/A > 1e9 c).
+BAND_EPS = 1e-9
+
+
+def banded_bound(reference: float, activation: float, relax: float, side: str) -> float | None:
+    """The QP bound of an inequality task, acting only inside its iCAT activation band.
+
+    ``side = "lower"`` (the task rate must stay above it): ``b = r − c(1 − A)/A``;
+    ``side = "upper"``: ``b = r + c(1 − A)/A``; ``None`` (unbounded) when ``A ≤ BAND_EPS``.
+    ``r`` is the iCAT reference rate (task units/s), ``A ∈ [0, 1]`` the internal activation and
+    ``c = relax`` ≥ 0 the rate scale of the relaxation (gain × band width). At full activation
+    the QP asks what iCAT asks (``ẋ ≥ r`` or ``ẋ ≤ r``); towards the band's outer edge the bound
+    slides continuously to ±∞, where iCAT's activation reaches 0.
+    """
+    if activation <= BAND_EPS:
+        return None
+    slack = relax * (1.0 - activation) / activation
+    return reference - slack if side == "lower" else reference + slack
+
+
 class UVMSTask:
     """Base class: a named task with iCAT parameters. Subclasses implement :meth:`evaluate`."""
 
@@ -123,9 +150,9 @@ class UVMSTask:
 
 class Manipulability(UVMSTask):
     """Keep μ = √det(bJe bJeᵀ) high. iCAT: ẋ = gain(target − μ), A = Dec(μ_lo, μ_hi, 0, 1, μ).
-    QP: μ̇ ≥ gain(μ_min − μ)."""
+    QP: μ̇ ≥ banded_bound(ẋ, A, gain(μ_hi − μ_lo)) — free above μ_hi, like iCAT."""
 
-    defaults = {"gain": 0.1, "target": 0.12, "mu_low": 0.02, "mu_high": 0.05, "mu_min": 0.05}
+    defaults = {"gain": 0.1, "target": 0.12, "mu_low": 0.02, "mu_high": 0.05}
     icat = (1e-6, 1e-4, 10.0)
 
     def evaluate(self, ctx, scale=1.0):
@@ -133,31 +160,31 @@ class Manipulability(UVMSTask):
         J = np.asarray(ctx.kin.manipulability_jacobian, float).reshape(1, -1)
         a = dec(self.mu_low, self.mu_high, 0.0, 1.0, mu)
         xdot = self.gain * (self.target - mu)
-        lower = self.gain * (self.mu_min - mu)
+        relax = self.gain * (self.mu_high - self.mu_low)
+        lower = banded_bound(xdot, a, relax, "lower")
         return self._inequality(J, lower, None, xdot, [a], scale), mu
 
 
 class HorizontalAttitude(UVMSTask):
     """Keep the vehicle level: φ = RVL(wRvᵀ e_z, e_z) (in <v>), J = [0, nᵀ] on ω, n = φ/‖φ‖.
-    iCAT: ẋ = −gain‖φ‖, A = Inc(φ_lo, φ_hi, 0, 1, ‖φ‖). QP: d‖φ‖/dt ≤ gain(φ_max − ‖φ‖).
+    iCAT: ẋ = −gain‖φ‖, A = Inc(φ_lo, φ_hi, 0, 1, ‖φ‖).
+    QP: d‖φ‖/dt ≤ banded_bound(ẋ, A, gain(φ_hi − φ_lo)) — free below φ_lo, like iCAT.
 
-    Exactly level (‖φ‖ = 0) the tilt has no direction and grows as ‖ω_h‖, the horizontal part
-    of ω: the QP then bounds both horizontal components, |ω·h_i| ≤ gain·φ_max, so that the first
-    step off level is limited like every later one."""
+    Exactly level (‖φ‖ = 0) the tilt has no direction; A = 0 there, so the row is free anyway
+    (a zero row: nothing to do for either solver)."""
 
-    defaults = {"gain": 0.1, "phi_low": 0.025, "phi_high": 0.1, "phi_max": 0.1}
+    defaults = {"gain": 0.1, "phi_low": 0.025, "phi_high": 0.1}
 
     def evaluate(self, ctx, scale=1.0):
         phi = reduced_versor_lemma(ctx.kin.wRv.T @ E_Z, E_Z)
         tilt = float(np.linalg.norm(phi))
         a = inc(self.phi_low, self.phi_high, 0.0, 1.0, tilt)
-        upper = self.gain * (self.phi_max - tilt)
-        if tilt > DIRECTION_EPS:
-            J = self._vehicle_rows(ang=phi / tilt)
-            return self._inequality(J, None, upper, -self.gain * tilt, [a], scale), tilt
-        horizontal = ctx.kin.wRv.T[:, :2].T  # world x and y axes, expressed in <v>
-        J = np.vstack([self._vehicle_rows(ang=h) for h in horizontal])
-        return self._inequality(J, -upper, upper, np.zeros(2), [a, a], scale), tilt
+        if tilt <= DIRECTION_EPS:
+            return self._inequality(self._vehicle_rows(), None, None, 0.0, [a], scale), tilt
+        xdot = -self.gain * tilt
+        upper = banded_bound(xdot, a, self.gain * (self.phi_high - self.phi_low), "upper")
+        J = self._vehicle_rows(ang=phi / tilt)
+        return self._inequality(J, None, upper, xdot, [a], scale), tilt
 
 
 class ToolPosition(UVMSTask):
@@ -226,15 +253,20 @@ class VehiclePosition(UVMSTask):
 
 class MinimumAltitude(UVMSTask):
     """Stay ``h_min`` above the floor: J = [0, e_zᵀ wRv, 0] (flat-floor assumption).
-    With h = h_min + buffer (the report's optional safety buffer, Q2.2; default 0):
-    iCAT: ẋ = min(gain(h + Δ − a) + bias, saturation), A = Dec(h, h + Δ, 0, 1, a).
-    QP: ȧ ≥ min(gain(h − a), saturation). ``saturation`` (default ∞) caps the climb rate."""
+
+    The report's task (Q2.2): ẋ = gain(h_min − a) + bias with a bias of +1 m/s "to prevent the
+    reference rate from converging to small values", activation A = Dec(h, h + Δ, 0, 1, a) over
+    [h, h + Δ], h = h_min + buffer (the report's optional safety buffer, default 0; Δ = 0.5 m).
+    Defaults gain 0.2, bias 1 are the author's code (``0.2*(ma-a)+1``, quachpas/
+    cooperative-robotics-project, ComputeTaskReferences.m). QP: ȧ ≥ banded_bound(ẋ, A, gain·Δ)
+    — free above h + Δ, like iCAT, and at full activation the same climb rate (bias included).
+    ``saturation`` (default ∞) caps the reference."""
 
     defaults = {
         "h_min": 1.0,
         "delta": 0.5,
-        "gain": 0.5,
-        "bias": 0.0,
+        "gain": 0.2,
+        "bias": 1.0,
         "buffer": 0.0,
         "saturation": float("inf"),
     }
@@ -246,8 +278,8 @@ class MinimumAltitude(UVMSTask):
             return self._inequality(J, None, None, 0.0, [0.0], scale), a
         h = self.h_min + self.buffer
         act = dec(h, h + self.delta, 0.0, 1.0, a)
-        xdot = min(self.gain * (h + self.delta - a) + self.bias, self.saturation)
-        lower = min(self.gain * (h - a), self.saturation)
+        xdot = min(self.gain * (self.h_min - a) + self.bias, self.saturation)
+        lower = banded_bound(xdot, act, self.gain * self.delta, "lower")
         return self._inequality(J, lower, None, xdot, [act], scale), a
 
 
@@ -277,7 +309,8 @@ class AlignmentToTarget(_TargetTask):
 
     θ = ‖ρ‖, ρ = RVL(i_v, d̂) in <w>; θ̇ = nᵀ(ω_d − ω_v) with ω_d = d × ḋ/‖d‖², ḋ = −P_h wRv v:
     J = nᵀ [0, −[d×] P_h wRv/‖d‖², −wRv]. iCAT: ẋ = −(gain θ + bias·min(1, θ/bias_width)),
-    A = Inc(θ_lo, θ_hi, 0, 1, θ). QP: θ̇ ≤ −(gain(θ − θ_lo) + bias·min(1, θ/bias_width))."""
+    A = Inc(θ_lo, θ_hi, 0, 1, θ). QP: θ̇ ≤ banded_bound(ẋ, A, gain(θ_hi − θ_lo)) — free below
+    θ_lo, like iCAT."""
 
     defaults = {
         "target": [0.0, 0.0, 0.0],
@@ -303,8 +336,9 @@ class AlignmentToTarget(_TargetTask):
             J[0, self.n_arm + 3 :] = -n @ kin.wRv
         push = self.bias * min(1.0, theta / self.bias_width) if self.bias else 0.0
         xdot = -(self.gain * theta + push)
-        upper = -(self.gain * (theta - self.theta_low) + push)
         a = inc(self.theta_low, self.theta_high, 0.0, 1.0, theta)
+        relax = self.gain * (self.theta_high - self.theta_low)
+        upper = banded_bound(xdot, a, relax, "upper")
         return self._inequality(J, None, upper, xdot, [a], scale), theta
 
 
@@ -312,7 +346,7 @@ class DistanceToTarget(_TargetTask):
     """Keep the horizontal vehicle→target distance r below ``r_max`` (report Q5.4).
 
     ṙ = −d̂ᵀ P_h wRv v. iCAT: ẋ = gain(r_goal − r), A = Inc(r_max − δ, r_max, 0, 1, r).
-    QP: ṙ ≤ gain(r_goal − r) when r > r_goal (free otherwise)."""
+    QP: ṙ ≤ banded_bound(ẋ, A, gain·δ) — free below r_max − δ, like iCAT."""
 
     defaults = {"target": [0.0, 0.0, 0.0], "r_goal": 1.2, "r_max": 1.4, "delta": 0.2, "gain": 0.3}
 
@@ -322,8 +356,8 @@ class DistanceToTarget(_TargetTask):
         if r > DIRECTION_EPS:
             J[0, self.n_arm : self.n_arm + 3] = -(d / r) @ P_HORIZONTAL @ ctx.kin.wRv
         xdot = self.gain * (self.r_goal - r)
-        upper = self.gain * (self.r_goal - r) if r > self.r_goal else None
         a = inc(self.r_max - self.delta, self.r_max, 0.0, 1.0, r)
+        upper = banded_bound(xdot, a, self.gain * self.delta, "upper")
         return self._inequality(J, None, upper, xdot, [a], scale), r
 
 
@@ -338,24 +372,33 @@ class VehicleNullVelocity(UVMSTask):
 
 
 class JointLimits(UVMSTask):
-    """Joint limits: J = [I, 0]. iCAT: ẋ = gain(mid − q), A = Dec(jlmin, jlmin + δ) +
-    Inc(jlmax − δ, jlmax). QP: gain(jlmin − q) ≤ q̇ ≤ gain(jlmax − q)."""
+    """Joint limits: J = [I, 0]. iCAT: ẋ = gain(mid − q), A = A_lo + A_hi with A_lo =
+    Dec(jlmin, jlmin + δ), A_hi = Inc(jlmax − δ, jlmax), per joint. QP, per joint:
+    q̇ ≥ banded_bound(ẋ, A_lo, gain·δ) near jlmin, q̇ ≤ banded_bound(ẋ, A_hi, gain·δ) near jlmax,
+    free elsewhere — the same bands as iCAT."""
 
     defaults = {"gain": 0.5, "delta": 0.1}
 
     def evaluate(self, ctx, scale=1.0):
         q, lo, hi = ctx.kin.q, ctx.model.jlmin, ctx.model.jlmax
         J = self._selection(0, self.n_arm)
-        a = dec(lo, lo + self.delta, 0.0, 1.0, q) + inc(hi - self.delta, hi, 0.0, 1.0, q)
+        a_lo = dec(lo, lo + self.delta, 0.0, 1.0, q)
+        a_hi = inc(hi - self.delta, hi, 0.0, 1.0, q)
         xdot = self.gain * ((lo + hi) / 2.0 - q)
+        relax = self.gain * self.delta
+        lower = [banded_bound(r, a, relax, "lower") for r, a in zip(xdot, a_lo, strict=True)]
+        upper = [banded_bound(r, a, relax, "upper") for r, a in zip(xdot, a_hi, strict=True)]
+        lower_arr = np.array([-np.inf if b is None else b for b in lower])
+        upper_arr = np.array([np.inf if b is None else b for b in upper])
         margin = float(np.min(np.minimum(q - lo, hi - q)))
-        return self._inequality(
-            J, self.gain * (lo - q), self.gain * (hi - q), xdot, a, scale
-        ), margin
+        return self._inequality(J, lower_arr, upper_arr, xdot, a_lo + a_hi, scale), margin
 
 
 class PreferredArmShape(UVMSTask):
-    """First four joints to ``q_pref``: J = [I₄, 0], ẋ = gain(q_pref − q₁:₄). Equality, A = I."""
+    """Joints to ``q_pref`` (k = its length): J = [I_k, 0], ẋ = gain(q_pref − q₁:k). Equality,
+    A = I. The report (Q9.2) and its author's code use all seven joints, q_pref =
+    [−0.0031, 1.2586, 0.0128, −1.2460, 0, 0, 0] (``uvms.pas``, gain 0.2); without ``q_pref``
+    the model's (the course template's four joints) is used."""
 
     defaults = {"gain": 0.2, "q_pref": None}
 

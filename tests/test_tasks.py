@@ -105,7 +105,7 @@ def test_inequality_tasks_bound_towards_their_safe_side():
     ctx.altitude = 0.5
     low, _ = T.MinimumAltitude("ma", model.nv, h_min=1.0).evaluate(ctx)
     assert low.lower[0] > 0  # below h_min: the altitude must increase
-    tilt, err = T.HorizontalAttitude("ha", model.nv, phi_max=0.1).evaluate(ctx)
+    tilt, err = T.HorizontalAttitude("ha", model.nv).evaluate(ctx)
     assert err == pytest.approx(0.2) and tilt.upper[0] < 0  # too tilted: the tilt must decrease
 
 
@@ -116,12 +116,12 @@ def test_unknown_task_type_and_parameter_are_rejected():
         T.make_task("altitude", "x", 13, h_max=3)
 
 
-def test_horizontal_attitude_bounds_both_tilt_rates_when_exactly_level():
+def test_horizontal_attitude_is_free_when_exactly_level():
+    """Level, the tilt has no direction and iCAT's activation Inc(0.025, 0.1) is 0: no bound
+    (the QP acts only inside the activation band, docs/fidelity.md)."""
     model = robots.load("dexrov")
     ctx = _ctx(model, np.array([0.0, 0.0, -30.0, 0.0, 0.0, 0.7]), model.q0)
-    rows, tilt = T.HorizontalAttitude("ha", model.nv, gain=0.1, phi_max=0.1).evaluate(ctx)
-    assert tilt == 0.0 and rows.m == 2
-    np.testing.assert_allclose(rows.upper, 0.01)
-    np.testing.assert_allclose(rows.lower, -0.01)
-    np.testing.assert_allclose(rows.J[:, : model.n_arm + 3], 0.0)  # angular rows only
-    np.testing.assert_allclose(rows.J[:, -3:] @ [0.0, 0.0, 1.0], 0.0, atol=1e-12)  # yaw is free
+    rows, tilt = T.HorizontalAttitude("ha", model.nv).evaluate(ctx)
+    assert tilt == 0.0 and rows.m == 1
+    assert np.isinf(rows.upper).all() and np.isinf(rows.lower).all()
+    np.testing.assert_allclose(rows.activation, 0.0)
