@@ -11,6 +11,11 @@ description: >
   safety buffer. The QP bound is built from the same reference and band (docs/fidelity.md):
   free above h_min + 0.5, a_dot >= 0.2(h_min - a) + 1 at full activation.
   The altitude is the sensor's projected range (flat-floor assumption, Q2.4).
+  Report Q2.4 (the projected altitude is wrong on a slope and/or tilted) cannot be shown here:
+  the projection d cos(tilt) equals the vertical clearance whenever the vehicle is level, and
+  it stays level (largest |a - clearance| over the crossing 7e-15 m, tilt 0; measured). What it
+  misses is the distance to the slope itself: on the steepest flank (slope 1.48) the floor is
+  h / sqrt(1 + 1.48^2) = 0.56 h away along its normal (docs/fidelity.md).
 robot: robust
 duration: 70.0
 quick_duration: 4.0

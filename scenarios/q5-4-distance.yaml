@@ -74,9 +74,10 @@ criteria:
       ROBUST manipulation scenario. Out of reach (q5-4-no-distance) the error stays above ~0.13 m.
   - name: landed within the arm's reach
     metric: final_horizontal_error
-    task: distance
+    task: alignment
     below: 1.35
     why: >
-      horizontal distance of the vehicle from the rock at the end (the vehicle is still during
+      horizontal distance of the vehicle from the rock (the alignment task's target) at the end
+      (the vehicle is still during
       manipulation): the distance task must have brought it inside the reachable window
       (<= 1.35 m) instead of the 1.73 m of the waypoint.

@@ -14,6 +14,12 @@ description: >
   gain 0.5, 0.055 with gain 0.02 — the horizontal-attitude task plays no part in it), so such a criterion could not fail. No "landed" criterion either:
   the landing trigger is the altitude below 0.1 m, so a completed landing is a landing
   (docs/fidelity.md).
+  Report Q5.1 says the vehicle "first aligns itself in terms of position, then in orientation",
+  the descent starting at the same time. Not reproduced, and not asserted: in both solvers the
+  alignment and the altitude tasks enter the landing together (phased in over the same 1 s)
+  and act at once — after the switch the lateral speed, the yaw rate and the descent rate reach
+  half their peak within 0.44-0.51 s (cascade; iCAT 0.60-0.74 s) and peak together at the end
+  of the transition (0.10 m/s, 0.17 rad/s, 0.5 m/s; measured, docs/fidelity.md).
 robot: robust
 duration: 40.0
 quick_duration: 4.0

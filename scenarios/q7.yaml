@@ -2,15 +2,19 @@ name: q7
 title: "Q7: fixed-base manipulation within the joint limits (report Table 7)"
 description: >
   Exercise 4.2. As Q6 with the joint-limit task (iCAT: active within delta of a limit,
-  reference towards mid-range; QP: gain(jlmin - q) <= qdot <= gain(jlmax - q)) between the
-  vehicle null velocity and the tool task in the manipulation action. In Q6 the arm reaches the
-  rock with joint 6 beyond its lower limit -1.65 rad; here the limit wins over the tool task,
-  which ends as close as the limits allow: an offline optimisation at the landed pose (vehicle
-  origin ~0.07 m above the floor) gives ~2 cm with every joint at or inside its limit, ~4 cm
-  with 0.05 rad of margin. The activation band delta is 0.05 rad instead of the default 0.1:
-  iCAT's reference pushes a joint in the band towards mid-range, and with 0.1 rad it holds
-  joint 6 ~0.075 rad inside its limit and the tool ~4.4 cm from the goal; 0.05 rad halves the
-  margin it keeps (the QP bound does not use delta).
+  reference towards mid-range; QP: the same band, docs/fidelity.md) between the vehicle null
+  velocity and the tool task in the manipulation action. In Q6 the arm reaches the rock with
+  joint 6 beyond its lower limit -1.65 rad; here the limit wins over the tool task, which ends
+  as close as the limits allow: an offline optimisation at the landed pose (vehicle origin
+  ~0.07 m above the floor) gives ~2 cm with every joint at or inside its limit, ~4 cm with
+  0.05 rad of margin.
+  Deviations from the report (stated): the landing is the Improved Landing v2 of Table 5 (with
+  the distance-to-target task), not Table 7's, with which the rock is out of reach
+  (q5-4-no-distance); and the activation band delta is 0.05 rad, not the default 0.1 (the
+  report gives none; the author's code uses one band of 0.5 rad on the smallest margin of all
+  joints): a joint inside the band is pushed towards mid-range, and with 0.1 rad iCAT held
+  joint 6 ~0.075 rad inside its limit and the tool ~4.4 cm from the goal, just inside the 5 cm
+  grasp tolerance; 0.05 rad halves the margin it keeps.
 robot: robust
 duration: 50.0
 quick_duration: 4.0

@@ -85,6 +85,10 @@ def run(variant: str):
 #: The minimum altitude silenced (no reference, no bias); the vehicle position task silenced.
 MA_OFF = param("minimum_altitude", gain=0.0, bias=0.0)
 VP_0 = param("vehicle_position", gain=0.0)
+#: Q8/Q9: the floating-manipulation tasks already during navigation; the waypoint's attitude
+#: pitched by the author's −0.06 rad (his DexROV vehicle goal is rotation(0, −0.06, 0.5)).
+ARM_NAVIGATES = add_to_action(0, "joint_limits", "dexterity", "tool_position")
+TILTED_GOAL = param("vehicle_position", goal=[-1.94, 10.66, -29.27, 0.0, -0.06, 0.0])
 
 #: variant id -> (scenario, edit or None, horizon s or None = the scenario's, solver)
 RUNS: dict[str, tuple[str, Edit | None, float | None, str]] = {
@@ -126,35 +130,28 @@ RUNS: dict[str, tuple[str, Edit | None, float | None, str]] = {
     "q5-4-distance": ("q5-4-distance", None, None, "cascade"),  # = q6's mission
     "q5-4-no-distance/exact": ("q5-4-no-distance", None, None, "cascade-exact"),
     "q7/exact": ("q7", None, None, "cascade-exact"),
-    "q5-4-no-distance/no-vnv": ("q5-4-no-distance", drop("vehicle_null_velocity"), 22.0, "cascade"),
-    "q6/no-vnv": ("q6", drop("vehicle_null_velocity"), 22.0, "cascade"),
-    "q7/no-vnv": ("q7", drop("vehicle_null_velocity"), 22.0, "cascade"),
-    "q5-4-no-distance/tool-0": ("q5-4-no-distance", param("tool", gain=0.0), 22.0, "cascade"),
-    "q7/tool-0": ("q7", param("tool", gain=0.0), 22.0, "cascade"),
-    "q6/align-0": ("q6", param("alignment", gain=0.0), None, "cascade"),
-    "q7/align-0": ("q7", param("alignment", gain=0.0), None, "cascade"),
+    "q5-4-no-distance/no-vnv": ("q5-4-no-distance", drop("vehicle_null_velocity"), 20.0, "cascade"),
+    "q6/no-vnv": ("q6", drop("vehicle_null_velocity"), 20.0, "cascade"),
+    "q7/no-vnv": ("q7", drop("vehicle_null_velocity"), 20.0, "cascade"),
+    "q5-4-no-distance/tool-0": ("q5-4-no-distance", param("tool", gain=0.0), 20.0, "cascade"),
+    "q7/tool-0": ("q7", param("tool", gain=0.0), 20.0, "cascade"),
+    "q6/align-0": ("q6", param("alignment", gain=0.0), 20.0, "cascade"),
+    "q7/align-0": ("q7", param("alignment", gain=0.0), 20.0, "cascade"),
     "q5-4-no-distance/vp-0": ("q5-4-no-distance", VP_0, 1.0, "cascade"),
     "q5-4-distance/vp-0": ("q5-4-distance", VP_0, 1.0, "cascade"),
     "q6/vp-0": ("q6", VP_0, 1.0, "cascade"),
     "q7/vp-0": ("q7", VP_0, 1.0, "cascade"),
     # Q8–Q10 (DexROV)
     "q8": ("q8", None, None, "cascade"),
+    "q9": ("q9", None, None, "cascade"),
     "q8/vp-0": ("q8", VP_0, 1.0, "cascade"),
     "q9/vp-0": ("q9", VP_0, 1.0, "cascade"),
     "q10-small/vp-0": ("q10-small", VP_0, 1.0, "cascade"),
     "q10-large/vp-0": ("q10-large", VP_0, 1.0, "cascade"),
-    "q8/arm-navigates": (
-        "q8",
-        add_to_action(0, "joint_limits", "dexterity", "tool_position"),
-        10.0,
-        "cascade",
-    ),
-    "q9/arm-navigates": (
-        "q9",
-        add_to_action(0, "joint_limits", "dexterity", "tool_position"),
-        10.0,
-        "cascade",
-    ),
+    "q8/arm-navigates": ("q8", ARM_NAVIGATES, 10.0, "cascade"),
+    "q9/arm-navigates": ("q9", ARM_NAVIGATES, 10.0, "cascade"),
+    "q8/tilted-goal": ("q8", TILTED_GOAL, 10.0, "cascade"),
+    "q9/tilted-goal": ("q9", TILTED_GOAL, 10.0, "cascade"),
     "q8/tool-0": ("q8", param("tool_position", gain=0.0), 20.0, "cascade"),
     "q9/tool-0": ("q9", param("tool_position", gain=0.0), 20.0, "cascade"),
     "q9/shape-0": ("q9", param("preferred_shape", gain=0.0), 20.0, "cascade"),
@@ -231,7 +228,7 @@ CASES: list[tuple[str, str, str] | tuple[str, str, str, str]] = [
     ("q7", "every joint within its limits", "q5-4-distance"),  # = q7 without the joint limits
     ("q7", "arm joint rates stay physical", "q7/exact"),
     ("q8", "waypoint reached, manipulation started", "q8/vp-0"),
-    ("q8", "vehicle level during navigation", "q8/arm-navigates"),
+    ("q8", "vehicle level during navigation", "q8/tilted-goal"),
     ("q8", "arm still during navigation", "q8/arm-navigates"),
     ("q8", "tool reaches the goal", "q8/tool-0"),
     ("q8", "vehicle never beyond the attitude bound", "q8/no-ha"),
@@ -239,7 +236,7 @@ CASES: list[tuple[str, str, str] | tuple[str, str, str, str]] = [
     ("q8-single-phase", "arm moves during the transit", "q8"),
     ("q8-single-phase", "dexterity lost on the way", "q8", "q8"),
     ("q9", "waypoint reached, manipulation started", "q9/vp-0"),
-    ("q9", "vehicle level during navigation", "q9/arm-navigates"),
+    ("q9", "vehicle level during navigation", "q9/tilted-goal"),
     ("q9", "arm still during navigation", "q9/arm-navigates"),
     ("q9", "tool reaches the goal", "q9/tool-0"),
     ("q9", "vehicle never beyond the attitude bound", "q9/no-ha"),
@@ -248,6 +245,7 @@ CASES: list[tuple[str, str, str] | tuple[str, str, str, str]] = [
     ("q10-small", "waypoint reached, manipulation started", "q10-small/vp-0"),
     ("q10-small", "tool nearly still under the disturbance", "q10-large"),  # disturbance × 5
     ("q10-small", "tool stays at its goal", "q10-large"),
+    ("q10-small", "arm joint rates stay physical", "q10-large"),
     ("q10-large", "waypoint reached, manipulation started", "q10-large/vp-0"),
     ("q10-large", "tool no longer held still", "q10-small"),  # disturbance ÷ 5
 ]

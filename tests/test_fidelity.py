@@ -154,3 +154,72 @@ def test_preferred_shape_tracks_all_seven_joints_as_the_report_defines_it():
     np.testing.assert_allclose(
         row.target, 0.2 * np.array([-0.0031, 1.2586, 0.0128, -1.2460, 0, 0, 0])
     )
+
+
+LANDING = """\
+name: stuck-landing
+title: "a landing that cannot land (altitude gain 0)"
+robot: robust
+duration: 0.5
+quick_duration: 0.1
+start: {eta: [10.5, 37.5, -38.0, 0.0, -0.06, 0.5]}
+tasks:
+  horizontal_attitude: {type: horizontal_attitude}
+  altitude: {type: altitude, gain: 0.0}
+hierarchy: [horizontal_attitude, altitude]
+actions:
+  - {name: landing, tasks: [horizontal_attitude, altitude], until: {task: altitude, below: 0.1}}
+criteria:
+  - {name: landing completed, metric: actions_completed, above: 0.5, why: the trigger fires}
+  - {name: goal, metric: final_altitude, below: 0.1, why: landed}
+"""
+
+
+def test_hqp_run_exits_nonzero_when_the_mission_fails_and_zero_when_not_judged(tmp_path, capsys):
+    from hqp.cli import main
+
+    path = tmp_path / "stuck.yaml"
+    path.write_text(LANDING)
+    assert main(["run", str(path), "--solver", "cascade", "--out", str(tmp_path / "a")]) == 1
+    assert "FAIL" in capsys.readouterr().out
+    quick = ["run", str(path), "--solver", "cascade", "--out", str(tmp_path / "b"), "--quick"]
+    assert main(quick) == 0
+    assert "NOT JUDGED" in capsys.readouterr().out
+
+
+def test_reached_at_is_when_a_final_criterion_starts_to_hold_for_good():
+    from hqp.scenarios.criteria import Criterion
+
+    t = np.arange(6) * 1.0
+    e = np.array([3.0, 0.5, 2.0, 0.4, 0.3, 0.2])  # below 1 for good from t = 3
+    traj = SimpleNamespace(columns={"t": t, "e_x": e}, action_names=["a"])
+    c = Criterion("x", "final_error", "below", 1.0, task="x")
+    assert c.reached_at(traj) == 3.0
+    assert np.isnan(Criterion("x", "final_error", "below", 0.1, task="x").reached_at(traj))
+    assert np.isnan(Criterion("x", "max_error", "below", 5.0, task="x").reached_at(traj))
+
+
+def test_a_comparison_without_its_baseline_run_is_not_judged():
+    from hqp.scenarios.criteria import Criterion
+
+    traj = SimpleNamespace(columns={"t": np.arange(3.0), "manipulability": np.array([3, 2, 1.0])})
+    c = Criterion("c", "min_manipulability", "above", 0.0, baseline="q8")
+    result = c.evaluate(traj)
+    assert not result["judged"] and not result["passed"] and np.isnan(result["value"])
+    base = SimpleNamespace(columns={"t": np.arange(3.0), "manipulability": np.array([2, 2, 2.0])})
+    assert c.evaluate(traj, base)["value"] == pytest.approx(-1.0)
+
+
+def test_q9_shape_task_changes_the_vehicle_path_but_not_the_manipulability_as_reported():
+    """Report Q9.3, the same mission with (q9) and without (q8) the seven-joint shape task:
+    the vehicle ends elsewhere (reproduced), and the smallest manipulability during
+    manipulation is *lower* with the task (the report's finding is not reproduced; q9's
+    description and docs/fidelity.md say why)."""
+    from test_criteria_can_fail import run
+
+    with_shape, without = run("q9"), run("q8")
+    final = [np.array([tr.columns[k][-1] for k in ("x", "y", "z")]) for tr in (with_shape, without)]
+    assert np.linalg.norm(final[0] - final[1]) > 0.1
+    comparison = next(c for c in spec.load("q9").criteria if c.baseline == "q8")
+    result = comparison.evaluate(with_shape, without)
+    assert result["judged"] and result["value"] < 0.0
