@@ -5,7 +5,6 @@ description: >
   [1, 1, 0]/√2). The vehicle is now carried 2G/(2πf) ≈ 1.6 m peak to peak, beyond what the arm
   can absorb around the tool goal: the end-effector position varies, the arm reaching for the
   goal when the vehicle comes near it (report Q10.3). The criteria assert this degradation.
-coordination: {amplitude: 1.0, frequency: 0.2, direction: [1.0, 1.0, 0.0]}
   Report Q10.3 also says that raising the end-effector saturation does not help and that the
   error lies along the disturbance axis. Measured (cascade, after 35 s): with the tool
   saturation raised from 0.2 to 1.0 the tool spread grows from 0.25 to 0.32 m instead of
@@ -13,6 +12,7 @@ coordination: {amplitude: 1.0, frequency: 0.2, direction: [1.0, 1.0, 0.0]}
   disturbance direction [1, 1, 0]/sqrt(2), against 1/3 for an isotropic spread and 3 % in
   q10-small (metric tool_spread_share_along_disturbance; a note, not a criterion: the share is
   a majority, not a clear-cut line).
+coordination: {amplitude: 1.0, frequency: 0.2, direction: [1.0, 1.0, 0.0]}
 robot: dexrov
 duration: 50.0
 quick_duration: 3.0
