@@ -98,9 +98,12 @@ RUNS: dict[str, tuple[str, Edit | None, float | None, str]] = {
     "dexrov-template/no-ha": ("dexrov-template", drop("horizontal_attitude"), 8.0, "cascade"),
     "dexrov-template/tool-0": ("dexrov-template", param("tool_position", gain=0.0), 1.0, "cascade"),
     # Q1: the shipped variants of the exercise, and a silenced position task
-    "q1": ("q1", None, None, "cascade"),
-    "q1-2-no-ha": ("q1-2-no-ha", None, None, "cascade"),
-    "q1-2-with-ha": ("q1-2-with-ha", None, None, "cascade"),
+    # (short horizons where the failing value is already reached: the level q1 never tilts,
+    # with the horizontal attitude the tilt stays ~0.1 rad, without it the vehicle pitches at
+    # 0.3 rad/s and its attitude error is below 1 rad within 10 s)
+    "q1": ("q1", None, 1.0, "cascade"),
+    "q1-2-no-ha": ("q1-2-no-ha", None, 10.0, "cascade"),
+    "q1-2-with-ha": ("q1-2-with-ha", None, 5.0, "cascade"),
     "q1/vp-0": ("q1", VP_0, 1.0, "cascade"),
     "q1-2-no-ha/vp-0": ("q1-2-no-ha", VP_0, 1.0, "cascade"),
     "q1-2-with-ha/vp-0": ("q1-2-with-ha", VP_0, 1.0, "cascade"),
