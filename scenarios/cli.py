@@ -63,7 +63,7 @@ def _run(args: argparse.Namespace) -> int:
     for c in summary["criteria"]:
         mark = "ok " if c["passed"] else ("BAD" if summary["judged"] else " - ")
         t = c["reached_at"]
-        reached = f", reached at t = {t:.2f} s" if math.isfinite(t) else ""
+        reached = f", met from t = {t:.2f} s" if math.isfinite(t) else ""
         print(f"  [{mark}] {c['name']}: {c['value']:.4g} ({c['op']} {c['threshold']:g}){reached}")
     if not summary["judged"]:
         print("  (shortened horizon: the criteria speak of the whole mission; verdict not judged)")
