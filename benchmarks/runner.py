@@ -23,6 +23,7 @@ import math
 import shlex
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -344,7 +345,9 @@ def _judge(row: dict, sc, traj, solver: str) -> None:
         _RUNS[sc.name, solver, steps] = dataclasses.replace(traj, steps=[])
     baselines = {c.baseline: _RUNS.get((c.baseline, solver, steps)) for c in sc.criteria}
     baselines = {k: v for k, v in baselines.items() if k is not None and v is not None}
-    results = criteria.evaluate_all(sc, traj, solver, baselines)
+    with warnings.catch_warnings():  # an all-NaN selection yields NaN, which fails the criterion
+        warnings.simplefilter("ignore", RuntimeWarning)
+        results = criteria.evaluate_all(sc, traj, solver, baselines)
     judged = criteria.judged(traj, sc.duration, sc.dt)
     for r in results:
         key = metrics.slug(r["name"])
