@@ -250,7 +250,7 @@ def _judge(row: dict, sc, traj, solver: str) -> None:
     (docs/fidelity.md): ``success`` and ``pass_*`` are None when the run is not judged."""
     import dataclasses
 
-    from hqp.scenarios import criteria
+    from hqp.scenarios import judge
 
     steps = traj.columns["t"].size
     if sc.name in _baseline_names():
@@ -259,8 +259,8 @@ def _judge(row: dict, sc, traj, solver: str) -> None:
     baselines = {k: v for k, v in baselines.items() if k is not None and v is not None}
     with warnings.catch_warnings():  # an all-NaN selection yields NaN, which fails the criterion
         warnings.simplefilter("ignore", RuntimeWarning)
-        results = criteria.evaluate_all(sc, traj, solver, baselines)
-    judged = criteria.judged(traj, sc.duration, sc.dt)
+        results = judge.evaluate_all(sc, traj, solver, baselines)
+    judged = judge.judged(traj, sc.duration, sc.dt)
     for r in results:
         key = metrics.slug(r["name"])
         row[f"crit_{key}"], row[f"reached_{key}"] = r["value"], r["reached_at"]

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import hqp
 
-from . import criteria, spec
+from . import judge, spec
 from .report import FORMATS, summarize, trajectory_path, write_trajectory
 
 #: A run longer than this (wall seconds) shows a progress bar on a terminal.
@@ -178,8 +178,8 @@ def _run(args: argparse.Namespace) -> int:
     summary = summarize(scenario, args.solver, traj, wall)
     summary["scenario_file"] = str(scenario.path.resolve())  # for `hqp replay`
     # comparisons run their baseline mission; a shortened horizon is not judged (docs/fidelity.md)
-    summary["criteria"] = criteria.evaluate_all(scenario, traj, args.solver)
-    summary["judged"] = criteria.judged(traj, scenario.duration, scenario.dt)
+    summary["criteria"] = judge.evaluate_all(scenario, traj, args.solver)
+    summary["judged"] = judge.judged(traj, scenario.duration, scenario.dt)
     summary["passed"] = all(c["passed"] for c in summary["criteria"])
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     if args.plots:
