@@ -87,6 +87,8 @@ class CascadeQP:
         feasibility_tol: float = FEASIBILITY_TOL,
         proximal_refinements: int | None = None,
         damping: float = 0.0,
+        kernel: str = "numpy",
+        warm_start: bool = True,
     ):
         self.backend = resolve_backend(backend)
         self.settings = {**BACKEND_SETTINGS.get(self.backend, {}), **(settings or {})}
@@ -103,6 +105,8 @@ class CascadeQP:
         self.proximal_refinements = (
             default_refinements if proximal_refinements is None else proximal_refinements
         )
+        # kernel="numba": the compiled fast path, this reference as its fallback (hqp/warm.py)
+        self._fast = None if kernel == "numpy" else _fast_path(self, kernel, warm_start)
 
     def __repr__(self) -> str:
         extra = f", damping={self.damping:g}" if self.damping else ""
@@ -110,6 +114,8 @@ class CascadeQP:
 
     def solve(self, levels: Sequence[Level]) -> Solution:
         """Solve ``levels`` (highest priority first) and return the :class:`Solution`."""
+        if self._fast is not None:
+            return self._fast.solve(levels)
         start = time.perf_counter()
         n = hierarchy.validate(levels)
         stacked = [hierarchy.stack(level) for level in levels]
@@ -129,6 +135,14 @@ class CascadeQP:
             solve_time=time.perf_counter() - start,
             qp_calls=run.qp_calls,
         )
+
+
+def _fast_path(solver: CascadeQP, kernel: str, warm_start: bool):
+    from .warm import KERNELS, KernelCascade
+
+    if kernel not in KERNELS:
+        raise ConfigurationError(f"unknown cascade kernel {kernel!r}; use one of {KERNELS}")
+    return KernelCascade(solver, warm_start)
 
 
 class _Run:

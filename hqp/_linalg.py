@@ -1,0 +1,198 @@
+"""Small dense factorizations compiled with numba, for the fast cascade kernel (docs/performance.md).
+
+Every matrix the cascade factorizes is tiny (≤ 13 + m columns for a UVMS): at that size a LAPACK
+call costs more in dispatch and workspace queries than in flops, so the kernel uses hand-written
+Householder QR with column pivoting, whose pivots reveal the numerical rank as the reference's
+SVD does (a pivot ``|R_jj|`` at or below ``rank_tol · max(1, |R_00|)`` counts as zero; docs/cascade.md).
+
+Notation: ``M`` is ``m × p``; ``M Π = Q R`` with ``Π`` the column permutation ``perm``, ``Q``
+orthogonal ``m × m`` (returned whole, so that ``Q[:, k:]`` is an orthonormal basis of the
+complement of the column space) and ``R`` upper trapezoidal; ``k`` is the numerical rank.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def pivoted_qr(M, rank_tol):  # pragma: no cover - compiled
+    """``M Π = Q R`` (Householder, column pivoting). Returns ``(Q, R, perm, k)``.
+
+    ``R`` is ``k × p`` (rows beyond the rank dropped), in the pivoted column order.
+    """
+    m, p = M.shape
+    A = M.copy()
+    perm = np.arange(p)
+    kmax = min(m, p)
+    V = np.zeros((m, kmax))
+    beta = np.zeros(kmax)
+    scale = 1.0
+    k = 0
+    for j in range(kmax):
+        best, best_norm = j, -1.0
+        for c in range(j, p):
+            s = 0.0
+            for i in range(j, m):
+                s += A[i, c] * A[i, c]
+            if s > best_norm:
+                best, best_norm = c, s
+        cn = np.sqrt(best_norm)
+        if j == 0:
+            scale = max(1.0, cn)
+        if cn <= rank_tol * scale:
+            break
+        if best != j:
+            for i in range(m):
+                A[i, j], A[i, best] = A[i, best], A[i, j]
+            perm[j], perm[best] = perm[best], perm[j]
+        alpha = -cn if A[j, j] >= 0.0 else cn
+        vn2 = 0.0
+        for i in range(j, m):
+            V[i, j] = A[i, j]
+        V[j, j] -= alpha
+        for i in range(j, m):
+            vn2 += V[i, j] * V[i, j]
+        if vn2 > 0.0:
+            beta[j] = 2.0 / vn2
+            for c in range(j + 1, p):
+                d = 0.0
+                for i in range(j, m):
+                    d += V[i, j] * A[i, c]
+                d *= beta[j]
+                for i in range(j, m):
+                    A[i, c] -= d * V[i, j]
+        A[j, j] = alpha
+        for i in range(j + 1, m):
+            A[i, j] = 0.0
+        k = j + 1
+    Q = np.eye(m)
+    for j in range(k - 1, -1, -1):  # Q = H_0 H_1 … H_{k-1}
+        if beta[j] == 0.0:
+            continue
+        for c in range(m):
+            d = 0.0
+            for i in range(j, m):
+                d += V[i, j] * Q[i, c]
+            d *= beta[j]
+            for i in range(j, m):
+                Q[i, c] -= d * V[i, j]
+    R = np.zeros((k, p))
+    for i in range(k):
+        for c in range(i, p):
+            R[i, c] = A[i, c]
+    return Q, R, perm, k
+
+
+@njit(cache=True)
+def full_rank_lstsq(L, b):  # pragma: no cover - compiled
+    """``argmin ‖L y − b‖`` for ``L`` (m × k, m ≥ k) of full column rank (Householder QR)."""
+    m, k = L.shape
+    A = L.copy()
+    c = b.copy()
+    for j in range(k):
+        nrm = 0.0
+        for i in range(j, m):
+            nrm += A[i, j] * A[i, j]
+        nrm = np.sqrt(nrm)
+        if nrm == 0.0:
+            continue
+        alpha = -nrm if A[j, j] >= 0.0 else nrm
+        v = np.zeros(m - j)
+        for i in range(j, m):
+            v[i - j] = A[i, j]
+        v[0] -= alpha
+        vn2 = 0.0
+        for i in range(m - j):
+            vn2 += v[i] * v[i]
+        if vn2 == 0.0:
+            continue
+        bt = 2.0 / vn2
+        for col in range(j, k):
+            d = 0.0
+            for i in range(j, m):
+                d += v[i - j] * A[i, col]
+            d *= bt
+            for i in range(j, m):
+                A[i, col] -= d * v[i - j]
+        d = 0.0
+        for i in range(j, m):
+            d += v[i - j] * c[i]
+        d *= bt
+        for i in range(j, m):
+            c[i] -= d * v[i - j]
+    y = np.zeros(k)
+    for i in range(k - 1, -1, -1):
+        s = c[i]
+        for j in range(i + 1, k):
+            s -= A[i, j] * y[j]
+        y[i] = s / A[i, i] if A[i, i] != 0.0 else 0.0
+    return y
+
+
+@njit(cache=True)
+def min_norm_lstsq(M, b, mu, rank_tol):  # pragma: no cover - compiled
+    """Minimum-norm ``argmin ‖M u − b‖² + μ‖u‖²`` on the numerical row space of ``M``.
+
+    With ``Mᵀ Π = Q R`` (rank ``k``) the row space is ``span(Q₁)``, ``u = Q₁ y`` and
+    ``Πᵀ M Q₁ = Rᵀ`` has full column rank, so ``y`` solves the (augmented, if ``μ > 0``) full-rank
+    least squares ``[Rᵀ; √μ I] y ≈ [Πᵀ b; 0]`` — Tikhonov ``σ/(σ² + μ)`` on every kept
+    singular value, exactly the reference's closed form. Returns ``(u, Q, k)``: ``Q[:, k:]`` is
+    an orthonormal basis of the nullspace of ``M``.
+    """
+    m, q = M.shape
+    Q, R, perm, k = pivoted_qr(M.T.copy(), rank_tol)
+    u = np.zeros(q)
+    if k == 0:
+        return u, Q, k
+    extra = k if mu > 0.0 else 0
+    L = np.zeros((m + extra, k))
+    rhs = np.zeros(m + extra)
+    for i in range(m):
+        for j in range(k):
+            L[i, j] = R[j, i]
+        rhs[i] = b[perm[i]]
+    sq = np.sqrt(mu)
+    for j in range(extra):
+        L[m + j, j] = sq
+    y = full_rank_lstsq(L, rhs)
+    for i in range(q):
+        s = 0.0
+        for j in range(k):
+            s += Q[i, j] * y[j]
+        u[i] = s
+    return u, Q, k
+
+
+@njit(cache=True)
+def forward_substitution_transposed(R, c, k):  # pragma: no cover - compiled
+    """Solve ``R[:k, :k]ᵀ y = c[:k]`` (``R`` upper triangular)."""
+    y = np.zeros(k)
+    for i in range(k):
+        s = c[i]
+        for j in range(i):
+            s -= R[j, i] * y[j]
+        y[i] = s / R[i, i]
+    return y
+
+
+@njit(cache=True)
+def back_substitution(R, c, k):  # pragma: no cover - compiled
+    """Solve ``R[:k, :k] y = c[:k]`` (``R`` upper triangular)."""
+    y = np.zeros(k)
+    for i in range(k - 1, -1, -1):
+        s = c[i]
+        for j in range(i + 1, k):
+            s -= R[i, j] * y[j]
+        y[i] = s / R[i, i]
+    return y
+
+
+def _check(rng_seed: int = 0) -> float:
+    """Largest deviation of :func:`min_norm_lstsq` from numpy's pseudo-inverse (self-check)."""
+    rng = np.random.default_rng(rng_seed)
+    M = rng.normal(size=(5, 3)) @ rng.normal(size=(3, 8))
+    b = rng.normal(size=5)
+    u, _, _ = min_norm_lstsq(M, b, 0.0, 1e-9)
+    return float(np.abs(u - np.linalg.pinv(M) @ b).max())

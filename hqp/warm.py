@@ -1,0 +1,143 @@
+"""The fast path of :class:`hqp.CascadeQP`: the compiled kernel with warm start across calls.
+
+``CascadeQP(..., kernel="numba", warm_start=True)`` hands each solve to :class:`KernelCascade`
+(docs/performance.md):
+
+* the hierarchy is validated as on the reference path, then stacked once into one row block
+  ``J`` with bounds and a row kind (equality / ``l = u`` / inequality / free);
+* :func:`hqp._kernel.solve` runs the whole cascade (closed form, then the certified active set);
+* **warm start**: the active-set guesses a solve ends with are kept per *structure* (the number
+  of variables, the rows per level and their kinds) and seed the next solve of that structure —
+  a control loop solving the same hierarchy at every step, or the two hierarchies of a
+  coordination step, each find their own. A guess only seeds the search: every answer is
+  certified by its KKT conditions, so a warm solve returns the cold solve's optimum;
+* **fallback**: when the kernel cannot certify a level (or raises, or is not installed) the
+  solve is redone by the reference numpy cascade on the chosen backend, so valid input never
+  fails on the fast path either. ``Solution.extras["kernel"]`` says which path answered.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections import OrderedDict
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import hierarchy
+from .hierarchy import Level
+from .solution import Solution
+from .tasks import Equality
+
+if TYPE_CHECKING:
+    from .cascade import CascadeQP
+
+#: Kernels :class:`hqp.CascadeQP` accepts.
+KERNELS = ("numpy", "numba")
+#: Stationarity / multiplier-sign tolerance of the kernel's KKT certificate, relative to the
+#: size of the level's gradient terms (docs/performance.md).
+DUAL_TOL = 1e-9
+#: Active-set updates per level before the kernel gives the level to the reference.
+MAX_ACTIVE_SET_ITERATIONS = 100
+#: Structures whose guesses are kept (least recently used dropped first).
+WARM_CACHE_SIZE = 32
+
+_STATUS = {1: "closed-form", 2: "active-set", 3: "locked"}
+
+
+def stack_rows(levels: Sequence[Level]):
+    """``(J, lower, upper, is_equality, ptr)`` of a validated hierarchy, levels stacked in order
+    (``ptr[k]:ptr[k + 1]`` are level ``k``'s rows; ``is_equality`` as ``uint8``)."""
+    tasks = []
+    ptr = [0]
+    for level in levels:
+        tasks.extend(level)
+        ptr.append(ptr[-1] + sum(t.J.shape[0] for t in level))
+    J = np.concatenate([t.J for t in tasks])
+    lo = np.concatenate([t.lower for t in tasks])
+    up = np.concatenate([t.upper for t in tasks])
+    eq = np.repeat(
+        np.array([isinstance(t, Equality) for t in tasks], dtype=np.uint8),
+        [t.J.shape[0] for t in tasks],
+    )
+    return J, lo, up, eq, np.array(ptr, dtype=np.int64)
+
+
+class KernelCascade:
+    """Compiled cascade with warm start and reference fallback, for one :class:`CascadeQP`."""
+
+    def __init__(self, solver: CascadeQP, warm_start: bool = True):
+        from . import _kernel  # numba compiles (or loads its on-disk cache) here, not at import
+
+        self._kernel = _kernel
+        self.reference = copy.copy(solver)
+        self.reference._fast = None  # the same settings, on the numpy path
+        self.warm_start = warm_start
+        self._guesses: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
+        s = solver
+        self._tols = np.array([s.rank_tol, s.feasibility_tol, DUAL_TOL])
+        self._active_tol = float(s.active_tol)
+        self._damping = float(s.damping)
+
+    def solve(self, levels: Sequence[Level]) -> Solution:
+        start = time.perf_counter()
+        n = hierarchy.validate(levels)
+        J, lo, up, eq, ptr = stack_rows(levels)
+        side, gside, warm = self._guess(n, eq, ptr)
+        x = np.empty(n)
+        w = np.empty(lo.size)
+        status = np.zeros(len(levels), dtype=np.int8)
+        try:
+            code = self._kernel.solve(
+                J,
+                lo,
+                up,
+                eq,
+                ptr,
+                self._damping,
+                self._tols,
+                self._active_tol,
+                MAX_ACTIVE_SET_ITERATIONS,
+                side,
+                gside,
+                warm,
+                x,
+                w,
+                status,
+            )
+        except Exception:  # never let the fast path fail where the reference would not
+            code = self._kernel.FALLBACK
+        if code != self._kernel.OK:
+            self.counts["fallback"] += 1
+            sol = self.reference.solve(levels)
+            sol.extras["kernel"] = "fallback"
+            sol.solve_time = time.perf_counter() - start
+            return sol
+        self.counts["kernel"] += 1
+        self.counts["warm"] += warm
+        bounds = ptr.tolist()
+        return Solution(
+            x=x,
+            slacks=[w[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)],
+            status=[_STATUS[int(c)] for c in status],
+            backend=self.reference.backend,
+            solve_time=time.perf_counter() - start,
+            qp_calls=0,
+            extras={"kernel": "numba", "warm": warm},
+        )
+
+    def _guess(self, n: int, eq: np.ndarray, ptr: np.ndarray):
+        """The kept guesses of this structure (``warm`` True) or fresh zero ones."""
+        key = n.to_bytes(4, "little") + ptr.tobytes() + eq.tobytes()
+        entry = self._guesses.get(key)
+        if entry is not None:
+            self._guesses.move_to_end(key)
+            return entry[0], entry[1], self.warm_start
+        entry = (np.zeros(eq.size, dtype=np.int8), np.zeros((ptr.size, eq.size), np.int8))
+        self._guesses[key] = entry
+        if len(self._guesses) > WARM_CACHE_SIZE:
+            self._guesses.popitem(last=False)
+        return entry[0], entry[1], False
