@@ -1,9 +1,10 @@
-"""Small dense factorizations compiled with numba, for the fast cascade kernel (docs/performance.md).
+"""Small dense factorizations compiled with numba for the fast cascade (docs/performance.md).
 
 Every matrix the cascade factorizes is tiny (≤ 13 + m columns for a UVMS): at that size a LAPACK
 call costs more in dispatch and workspace queries than in flops, so the kernel uses hand-written
 Householder QR with column pivoting, whose pivots reveal the numerical rank as the reference's
-SVD does (a pivot ``|R_jj|`` at or below ``rank_tol · max(1, |R_00|)`` counts as zero; docs/cascade.md).
+SVD does (a pivot ``|R_jj|`` at or below ``rank_tol · max(1, |R_00|)`` counts as zero;
+docs/cascade.md).
 
 Notation: ``M`` is ``m × p``; ``M Π = Q R`` with ``Π`` the column permutation ``perm``, ``Q``
 orthogonal ``m × m`` (returned whole, so that ``Q[:, k:]`` is an orthonormal basis of the
@@ -187,12 +188,3 @@ def back_substitution(R, c, k):  # pragma: no cover - compiled
             s -= R[i, j] * y[j]
         y[i] = s / R[i, i]
     return y
-
-
-def _check(rng_seed: int = 0) -> float:
-    """Largest deviation of :func:`min_norm_lstsq` from numpy's pseudo-inverse (self-check)."""
-    rng = np.random.default_rng(rng_seed)
-    M = rng.normal(size=(5, 3)) @ rng.normal(size=(3, 8))
-    b = rng.normal(size=5)
-    u, _, _ = min_norm_lstsq(M, b, 0.0, 1e-9)
-    return float(np.abs(u - np.linalg.pinv(M) @ b).max())
