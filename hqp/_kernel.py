@@ -31,6 +31,13 @@ from ._linalg import back_substitution, forward_substitution_transposed, min_nor
 
 OK = 0
 FALLBACK = 1
+#: A working-set step shorter than this (relative to ``1 + ‖z‖∞ + ‖w‖∞``) counts as none: the
+#: point is stationary on its working set and the multipliers decide (round-off in the
+#: equality-constrained solves is ~1e-13 on ill-conditioned levels).
+STATIONARY_STEP = 1e-11
+#: Proximal weight ε of the primal active set's working-set solves (see :func:`_eqp`); its bias
+#: on a level optimum is ``O(ε‖Δz‖²)`` at most, and nil at the final, stationary point.
+PROXIMAL_EPS = 1e-12
 #: Per-level status codes written to ``status`` (0 unused).
 CLOSED_FORM, ACTIVE_SET, LOCKED = 1, 2, 3
 
@@ -160,12 +167,36 @@ def _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final):  # pragma: no
 
 @njit(cache=True)
 def _eqp(
-    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, rank_tol, final
+    J,
+    lo,
+    up,
+    kind,
+    a,
+    b,
+    x,
+    Z,
+    mu,
+    gidx,
+    ng,
+    glo,
+    gup,
+    GZ,
+    gn,
+    gx,
+    side,
+    gs,
+    rank_tol,
+    final,
+    eps,
+    center,
 ):  # pragma: no cover - compiled
-    """Equality-constrained least squares of the working set ``(side, gs)``.
+    """Equality-constrained least squares of the working set ``(side, gs)``, plus the proximal
+    term ``½ε‖z − center‖²`` (ε = 0: the min-norm solution).
 
     Returns ``(z, ν, gap, scale)`` with ``ν`` per lock (0 for locks not held); see
-    :func:`_eq_lstsq`. Held locks enter as unit rows (``E = GZ/‖GZ‖``).
+    :func:`_eq_lstsq`. Held locks enter as unit rows (``E = GZ/‖GZ‖``). The proximal term is
+    folded in by the shift ``z = z' + c₀``, ``c₀ = ε·center/(μ + ε)``: it makes every working
+    set's solution unique, which the primal active set's descent argument needs.
     """
     B, rhs = _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final)
     held = np.empty(ng, dtype=np.int64)
@@ -181,7 +212,9 @@ def _eqp(
         i = gidx[t]
         E[q] = GZ[t] / gn[t]
         e[q] = ((glo[i] if gs[t] < 0 else gup[i]) - gx[t]) / gn[t]
-    z, nu, gap, scale = _eq_lstsq(B, rhs, E, e, mu, rank_tol)
+    c0 = (eps / (mu + eps)) * center if eps > 0.0 else np.zeros(Z.shape[1])
+    z, nu, gap, scale = _eq_lstsq(B, rhs - B @ c0, E, e - E @ c0, mu + eps, rank_tol)
+    z = z + c0
     nu_all = np.zeros(ng)
     for q in range(p):
         nu_all[held[q]] = nu[q]
@@ -296,6 +329,8 @@ def _primal_active_set(
             gs,
             rank_tol,
             final,
+            PROXIMAL_EPS,
+            z,
         )
         if gap > dual_tol:
             return False, z
@@ -309,7 +344,7 @@ def _primal_active_set(
         if m:
             size += np.abs(w).max()
         moved = (np.abs(dz).max() if r else 0.0) + (np.abs(dw).max() if m else 0.0)
-        if moved <= 1e-13 * size:
+        if moved <= STATIONARY_STEP * size:
             worst, drop_row, drop_lock = 0.0, -1, -1
             for q in range(m):  # held row: multiplier λ = −w (lower) or w (upper), λ ≥ 0
                 if side[q] != 0:
@@ -464,6 +499,8 @@ def _solve_level(
             gs,
             rank_tol,
             final,
+            0.0,
+            np.zeros(Z.shape[1]),
         )
         y = x + Z @ z
         ok = _certified(
@@ -515,6 +552,8 @@ def _solve_level(
                 gs,
                 rank_tol,
                 final,
+                PROXIMAL_EPS,
+                z,
             )
             y = x + Z @ z
             ok = _certified(
