@@ -1,11 +1,18 @@
-"""Solve time of a 13-variable, 9-level UVMS-sized stack, per solver (median of many solves).
+"""Solve time per method on random UVMS-sized stacks, and how it scales (docs/performance.md).
 
-    python -m hqp.bench.stack_speed [--repeats 2000]
+    python -m hqp.bench.stack_speed [--repeats 300] [--stacks 20] [--quick]
+    python -m hqp.bench.stack_speed --missions q10-small q6   # whole steps, from trajectory.csv
 
-The stack mixes what a UVMS hierarchy holds: joint-limit bounds (7 rows), an attitude
-inequality, an altitude inequality, a 6-row tool equality, a 3-row vehicle equality, a
-manipulability inequality, a 4-row arm-shape equality, a 6-row velocity equality and a
-conflicting 2-row equality; inequality bounds are drawn so that some are active.
+Methods, interleaved stack by stack (the machine is shared: ratios within one run are the
+result, absolute numbers move with the load): the reference cascade (numpy, quadprog), the
+compiled cascade (``kernel="numba"``, warm-started across repetitions as in a control loop, and
+cold), the reference iCAT, the compiled iCAT, and DAQP's hierarchical mode (one C call,
+:func:`hqp.bench.timing.daqp_hierarchical`). The JIT warm-up (first call: compile or load the
+on-disk cache) is reported separately and never mixed into the step times.
+
+Stacks: :func:`uvms_like_stack` (13 variables; joint-limit bounds, inequalities drawn so that
+some are active, equality tasks, a conflicting last level). Scaling: levels 1…30 at 13
+variables, and 13/20/30/50 variables at 8 levels.
 """
 
 from __future__ import annotations
@@ -17,49 +24,146 @@ import warnings
 import numpy as np
 
 import hqp
+from hqp.icat_fast import FastICAT
+from hqp.threads import limit_blas_threads
+
+from .timing import daqp_hierarchical
 
 
-def uvms_like_stack(seed: int = 0, n: int = 13) -> list[list[hqp.Task]]:
+def uvms_like_stack(seed: int = 0, n: int = 13, levels: int = 9) -> list[list[hqp.Task]]:
+    """A 13-variable stack with a UVMS hierarchy's shape (``levels`` ≤ 9 of its levels, or more:
+    extra levels repeat the pattern with fresh rows)."""
     rng = np.random.default_rng(seed)
 
     def rows(m):
         return rng.normal(size=(m, n))
 
-    joint = np.eye(n)[:7]
-    return [
-        [hqp.Inequality(joint, -0.05 * np.ones(7), 0.05 * np.ones(7), name="joint limits")],
-        [hqp.Inequality(rows(1), upper=[-0.1], name="attitude")],
-        [hqp.Inequality(rows(1), lower=[0.2], name="altitude")],
-        [hqp.Equality(rows(6), rng.normal(size=6), name="tool")],
-        [hqp.Equality(rows(3), rng.normal(size=3), name="vehicle")],
-        [hqp.Inequality(rows(1), lower=[0.5], name="manipulability")],
-        [hqp.Equality(rows(4), rng.normal(size=4), name="shape")],
-        [hqp.Equality(rows(6), rng.normal(size=6), name="velocity")],
-        [hqp.Equality(rows(2), rng.normal(size=2), name="extra")],
+    joint = np.eye(n)[: min(7, n)]
+    pattern = [
+        lambda: hqp.Inequality(rows(1), upper=[-0.1], name="attitude"),
+        lambda: hqp.Inequality(rows(1), lower=[0.2], name="altitude"),
+        lambda: hqp.Equality(rows(6), rng.normal(size=6), name="tool"),
+        lambda: hqp.Equality(rows(3), rng.normal(size=3), name="vehicle"),
+        lambda: hqp.Inequality(rows(1), lower=[0.5], name="manipulability"),
+        lambda: hqp.Equality(rows(4), rng.normal(size=4), name="shape"),
+        lambda: hqp.Equality(rows(6), rng.normal(size=6), name="velocity"),
+        lambda: hqp.Equality(rows(2), rng.normal(size=2), name="extra"),
     ]
+    out = [
+        [hqp.Inequality(joint, -0.05 * np.ones(len(joint)), 0.05 * np.ones(len(joint)), "joint")]
+    ]
+    while len(out) < levels:
+        out.append([pattern[(len(out) - 1) % len(pattern)]()])
+    return out[:levels]
 
 
-def median_solve_time(solver, levels, repeats: int) -> tuple[float, float, int]:
-    solver.solve(levels)  # warm-up
-    times = np.empty(repeats)
-    for i in range(repeats):
+def _methods():
+    return {
+        "cascade (numpy)": hqp.CascadeQP("quadprog").solve,
+        "cascade (numba, warm)": hqp.CascadeQP("quadprog", kernel="numba").solve,
+        "cascade (numba, cold)": hqp.CascadeQP("quadprog", kernel="numba", warm_start=False).solve,
+        "icat (numpy)": hqp.ICAT().solve,
+        "icat (numba)": FastICAT().solve,
+        "daqp hierarchical": daqp_hierarchical,
+    }
+
+
+def warm_up() -> dict[str, float]:
+    """Seconds of each method's first call (JIT compile or on-disk cache load)."""
+    out = {}
+    levels = uvms_like_stack(0)
+    for name, solve in _methods().items():
         start = time.perf_counter()
-        sol = solver.solve(levels)
-        times[i] = time.perf_counter() - start
-    return float(np.median(times)), float(np.percentile(times, 95)), sol.qp_calls
+        solve(levels)
+        out[name] = time.perf_counter() - start
+    return out
+
+
+def time_stacks(stacks, repeats: int, methods=None) -> dict[str, np.ndarray]:
+    """Per-method solve times (s) over ``stacks × repeats``, methods interleaved per stack."""
+    methods = methods or _methods()
+    times = {name: [] for name in methods}
+    for levels in stacks:
+        for name, solve in methods.items():
+            solve(levels)  # warm start (a control loop sees the same structure every step)
+            for _ in range(repeats):
+                start = time.perf_counter()
+                solve(levels)
+                times[name].append(time.perf_counter() - start)
+    return {k: np.array(v) for k, v in times.items()}
+
+
+def _row(label, t, yard):
+    med, p95 = np.median(t) * 1e6, np.percentile(t, 95) * 1e6
+    return f"| {label} | {med:.1f} | {p95:.1f} | {np.median(t) / np.median(yard):.2f} |"
+
+
+def report_stacks(n_stacks: int, repeats: int) -> None:
+    stacks = [uvms_like_stack(seed, levels=6) for seed in range(n_stacks)]
+    times = time_stacks(stacks, repeats)
+    print(f"\nSolve time, {n_stacks} random 13-variable 6-level stacks")
+    print("\n| method | median µs | p95 µs | ÷ DAQP hierarchical |\n|---|---:|---:|---:|")
+    for name, t in times.items():
+        print(_row(name, t, times["daqp hierarchical"]))
+
+
+def report_scaling(repeats: int, quick: bool) -> None:
+    names = ["cascade (numpy)", "cascade (numba, warm)", "icat (numba)", "daqp hierarchical"]
+    if quick:
+        names.remove("cascade (numpy)")
+    all_methods = _methods()
+    methods = {k: all_methods[k] for k in names}
+    print("\nScaling (median µs; 3 stacks per point)\n")
+    print("| levels | n | " + " | ".join(names) + " |\n|---:|---:|" + "---:|" * len(names))
+    points = [(L, 13) for L in (1, 2, 4, 6, 8, 12, 16, 20, 25, 30)]
+    points += [(8, n) for n in (20, 30, 50)]
+    for L, n in points:
+        stacks = [uvms_like_stack(seed, n=n, levels=L) for seed in range(3)]
+        t = time_stacks(stacks, repeats, methods)
+        cells = " | ".join(f"{np.median(t[k]) * 1e6:.1f}" for k in names)
+        print(f"| {L} | {n} | {cells} |")
+
+
+def report_missions(names: list[str]) -> None:
+    """Whole-step times of missions, reference and fast solvers run alternately."""
+    import tempfile
+    from pathlib import Path
+
+    from hqp.cli import main as cli
+
+    print("\n| mission | solver | median step µs | p95 step µs | median solve µs |")
+    print("|---|---|---:|---:|---:|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for mission in names:
+            for solver in ("cascade-ref", "cascade", "icat-ref", "icat"):
+                out = Path(tmp) / f"{mission}-{solver}"
+                cli(["run", mission, "--solver", solver, "--out", str(out)])
+                data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+                step, solve = data["step_time"] * 1e6, data["solve_time"] * 1e6
+                print(
+                    f"| {mission} | {solver} | {np.median(step):.0f} | "
+                    f"{np.percentile(step, 95):.0f} | {np.median(solve):.0f} |"
+                )
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=2000)
+    parser.add_argument("--repeats", type=int, default=300)
+    parser.add_argument("--stacks", type=int, default=20)
+    parser.add_argument("--quick", action="store_true", help="fewer repeats, no scaling of numpy")
+    parser.add_argument("--missions", nargs="*", help="time whole steps of these missions")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    levels = uvms_like_stack()
-    solvers = [hqp.ICAT()] + [hqp.CascadeQP(b) for b in hqp.available_backends()]
-    print(f"{'solver':<26} {'median µs':>10} {'p95 µs':>10} {'QPs/solve':>10}")
-    for solver in solvers:
-        med, p95, qps = median_solve_time(solver, levels, args.repeats)
-        print(f"{solver!r:<26} {med * 1e6:>10.1f} {p95 * 1e6:>10.1f} {qps:>10}")
+    limit_blas_threads()
+    if args.missions:
+        report_missions(args.missions)
+        return
+    repeats = 30 if args.quick else args.repeats
+    print(
+        "JIT / first-call warm-up (s): " + ", ".join(f"{k} {v:.2f}" for k, v in warm_up().items())
+    )
+    report_stacks(5 if args.quick else args.stacks, repeats)
+    report_scaling(max(10, repeats // 10), args.quick)
 
 
 if __name__ == "__main__":

@@ -89,6 +89,9 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    from .threads import limit_blas_threads
+
+    limit_blas_threads()  # control-sized matrices: one BLAS thread (docs/performance.md)
     try:
         return int(args.func(args) or 0)
     except HqpError as exc:

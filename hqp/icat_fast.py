@@ -1,4 +1,4 @@
-"""Fast iCAT: the same formulas as :mod:`hqp.icat` (docs/icat.md), compiled, with eigendecompositions.
+"""Fast iCAT: the formulas of :mod:`hqp.icat` (docs/icat.md), compiled, on eigendecompositions.
 
 Every matrix iCAT regularises is symmetric positive semi-definite,
 ``M = XᵀA²X + Xᵀ(I−A)AX + η(I−Q)ᵀ(I−Q)``, so its SVD is an eigendecomposition
@@ -19,9 +19,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import hierarchy
-from .hierarchy import Level
 from .errors import ConfigurationError
-from .icat import ICAT
+from .hierarchy import Level
+from .icat import DAMPING_PARAMS, ICAT
 from .solution import Solution
 
 
@@ -85,7 +85,7 @@ _SOLVE = None
 class FastICAT(ICAT):
     """:class:`hqp.ICAT` with the compiled step; same interface, same answers to round-off."""
 
-    def __init__(self, damping=ICAT().damping):
+    def __init__(self, damping: tuple[float, float, float] = DAMPING_PARAMS):
         super().__init__(damping)
         global _SOLVE
         if _SOLVE is None:

@@ -14,6 +14,7 @@ import hqp.robots as robots
 import numpy as np
 
 import hqp
+from hqp.icat_fast import FastICAT
 
 from .controller import Controller
 from .mission import Mission
@@ -51,12 +52,14 @@ MISSION_DAMPING = 1e-3
 def make_solver(name: str):
     """``icat``, ``cascade[:BACKEND]`` (damped, default backend quadprog), or
     ``cascade-exact[:BACKEND]`` (no damping: the exact lexicographic answer at every step)."""
-    if name == "icat":
-        return hqp.ICAT()
+    if name in ("icat", "icat-ref"):  # the fast paths by default; "-ref": the references
+        return hqp.ICAT() if name == "icat-ref" else FastICAT()
     kind, _, backend = name.partition(":")
+    kind, ref = kind.removesuffix("-ref"), kind.endswith("-ref")
     if kind in ("cascade", "cascade-exact"):
         damping = MISSION_DAMPING if kind == "cascade" else 0.0
-        return hqp.CascadeQP(backend=backend or "quadprog", damping=damping)
+        kernel = "numpy" if ref else "numba"
+        return hqp.CascadeQP(backend=backend or "quadprog", damping=damping, kernel=kernel)
     raise hqp.ConfigurationError(
         f"unknown solver {name!r}; use icat, cascade[:BACKEND] or cascade-exact[:BACKEND]"
     )

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import references as R
+from hqp.bench.stack_speed import uvms_like_stack
 from test_cascade import equality_levels, row_task_levels
 
 import hqp
-from hqp.bench.stack_speed import uvms_like_stack
 
 KERNEL_TOL = 1e-9  # |a − b| ≤ KERNEL_TOL (1 + |b|) on every ‖w_k‖²
 DATA = "tests/data/uvms_stacks.npz"
