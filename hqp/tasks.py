@@ -140,6 +140,19 @@ class Equality(Task):
         self._validate_common()
         object.__setattr__(self, "target", _vector("target", name, target, self.m))
 
+    @classmethod
+    def trusted(cls, J, target, name="equality", activation=None, icat=DEFAULT_ICAT_PARAMS):
+        """Construction without validation, for library code that built the arrays itself.
+
+        The caller guarantees what :meth:`__init__` checks: ``J`` a finite float64 m × n
+        matrix, ``target`` and ``activation`` finite float64 vectors of m entries (``activation``
+        in [0, 1], or None). User input goes through the validating constructor.
+        """
+        task = object.__new__(cls)
+        _trusted_common(task, J, name, activation, icat)
+        object.__setattr__(task, "target", target)
+        return task
+
     @property
     def lower(self) -> np.ndarray:
         return self.target
@@ -209,7 +222,49 @@ class Inequality(Task):
         object.__setattr__(self, "upper", up)
         object.__setattr__(self, "reference", ref)
 
+    @classmethod
+    def trusted(
+        cls,
+        J,
+        lower=None,
+        upper=None,
+        name="inequality",
+        reference=None,
+        activation=None,
+        icat=DEFAULT_ICAT_PARAMS,
+    ):
+        """Construction without validation (see :meth:`Equality.trusted`): the caller
+        guarantees float64 inputs of the right shapes with ``lower ≤ upper`` (``None`` for a
+        free side; a scalar is repeated on every row)."""
+        task = object.__new__(cls)
+        _trusted_common(task, J, name, activation, icat)
+        m = J.shape[0]
+        lo = np.full(m, -np.inf) if lower is None else _trusted_rows(lower, m)
+        up = np.full(m, np.inf) if upper is None else _trusted_rows(upper, m)
+        ref = np.minimum(np.maximum(0.0, lo), up) if reference is None else reference
+        object.__setattr__(task, "lower", lo)
+        object.__setattr__(task, "upper", up)
+        object.__setattr__(task, "reference", _trusted_rows(ref, m))
+        return task
+
     def residual(self, x: np.ndarray) -> np.ndarray:
         """Slack ``w`` of this task at ``x``: ``J x`` minus its projection on ``[lower, upper]``."""
         y = self.J @ x
         return interval_residual(y, self.lower, self.upper)
+
+
+def _trusted_common(task: Task, J, name, activation, icat) -> None:
+    object.__setattr__(task, "J", J)
+    object.__setattr__(task, "name", name)
+    ones = activation is None
+    object.__setattr__(task, "activation", np.ones(J.shape[0]) if ones else activation)
+    object.__setattr__(task, "icat", icat)
+
+
+def _trusted_rows(value, m: int) -> np.ndarray:
+    """``value`` as m float64 entries (an array is taken as is, a scalar repeated)."""
+    if type(value) is np.ndarray and value.shape == (m,):
+        return value
+    if np.ndim(value) == 0:
+        return np.full(m, float(value))
+    return np.asarray(value, dtype=float).reshape(m)

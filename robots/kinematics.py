@@ -22,14 +22,28 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from .transforms import homogeneous, rot
 
-if TYPE_CHECKING:
-    from .model import UVMSModel
+
+class KinematicModel(Protocol):
+    """What :class:`Kinematics` reads from its model (:class:`robots.model.UVMSModel`).
+
+    Declared here so that this module does not import ``robots.model`` (which imports this one):
+    no import cycle, not even for type checkers.
+    """
+
+    name: str
+    n_arm: int
+    vTb: np.ndarray
+    _bTv: np.ndarray
+    _bRv6: np.ndarray
+    _tool_rows_cols: tuple
+
+    def _flange_jacobian_derivatives(self, q_pin: np.ndarray) -> np.ndarray: ...
 
 #: Pinocchio's 6-row Jacobians are [linear; angular]; ours are [angular; linear].
 ANGULAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
@@ -67,7 +81,7 @@ class Kinematics:
 
     def __init__(
         self,
-        model: UVMSModel,
+        model: KinematicModel,
         eta: np.ndarray,
         q: np.ndarray,
         q_pin: np.ndarray,

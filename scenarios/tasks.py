@@ -110,13 +110,15 @@ class UVMSTask:
             J[0, self.n_arm + 3 :] = ang
         return J
 
+    # The rows are built here from the model: trusted construction skips re-validating them.
     def _equality(self, J, xdot, activation, scale):
         a = np.minimum(np.maximum(np.asarray(activation, float) * scale, 0.0), 1.0)
-        return hqp.Equality(J, xdot, name=self.name, activation=a, icat=self.icat)
+        b = np.asarray(xdot, float).reshape(-1)
+        return hqp.Equality.trusted(J, b, name=self.name, activation=a, icat=self.icat)
 
     def _inequality(self, J, lower, upper, xdot, activation, scale):
         a = np.minimum(np.maximum(np.asarray(activation, float) * scale, 0.0), 1.0)
-        return hqp.Inequality(
+        return hqp.Inequality.trusted(
             J, lower, upper, name=self.name, reference=xdot, activation=a, icat=self.icat
         )
 
