@@ -459,9 +459,11 @@ def _solve_level(
     tols,
     max_iter,
     final,
+    allow_primal,
 ):  # pragma: no cover - compiled
-    """Active-set path of one level: the warm working set if it is certified at once, else the
-    primal active set from ``z = 0``, whose answer is certified too. Returns ``(ok, y)``."""
+    """Active-set path of one level: the warm working set if it is certified at once, else (if
+    ``allow_primal``) the primal active set from ``z = 0``, whose answer is certified too.
+    Returns ``(ok, y)``."""
     rank_tol = tols[0]
     GZ = _rows_times(J, gidx[:ng], Z)
     gn = np.zeros(ng)
@@ -506,7 +508,7 @@ def _solve_level(
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
         )
-    if not ok:
+    if not ok and allow_primal:
         done, z = _primal_active_set(
             J,
             lo,
@@ -607,7 +609,8 @@ def solve(
     J, lo, up, eq, ptr, mu, tols, active_tol, max_iter, side, gside, warm, x, w, status
 ):  # pragma: no cover - compiled
     """The cascade on the stacked rows; writes ``x``, the slacks ``w`` and ``status``; returns OK
-    or FALLBACK.
+    or FALLBACK. With ``warm``, ``status`` holds the previous solve's statuses on entry: a level
+    that needed the active set then tries its kept working set before the closed form.
 
     ``eq[i]`` is 1 for an equality row (:func:`row_kinds` derives the kinds).
     ``tols = (rank_tol, feasibility_tol, dual_tol)``; ``side`` (rows) and ``gside``
@@ -635,6 +638,35 @@ def solve(
                 eq[m_eq] = i
                 m_eq += 1
         mu_k = mu if m_eq > 0 else 0.0
+        if warm and status[k] == ACTIVE_SET:  # last step needed the active set: try it first
+            ok, y = _solve_level(
+                J,
+                lo,
+                up,
+                kind,
+                a,
+                b,
+                x,
+                Z,
+                mu_k,
+                gidx,
+                ng,
+                glo,
+                gup,
+                side,
+                gside[k],
+                True,
+                tols,
+                max_iter,
+                False,
+                False,
+            )
+            if ok:
+                x[:] = y
+                Z, ng = _lock(
+                    J, lo, up, kind, a, b, x, Z, False, active_tol, rank_tol, gidx, ng, glo, gup
+                )
+                continue
         cand = x.copy()
         Zc = Z
         if m_eq > 0:
@@ -681,6 +713,7 @@ def solve(
             tols,
             max_iter,
             False,
+            True,
         )
         if not ok:
             return FALLBACK
@@ -711,6 +744,7 @@ def solve(
                 warm,
                 tols,
                 max_iter,
+                True,
                 True,
             )
             if not ok:

@@ -74,6 +74,10 @@ class CascadeQP:
             singular value of the unconstrained rows reveals. With ``μ > 0`` each equality
             level is off its exact optimum by a relative ``μ/σ²``; ``0`` gives the exact
             lexicographic answer.
+        kernel: ``"numpy"`` (this readable reference) or ``"numba"`` (the compiled fast path of
+            docs/performance.md, with this reference as its fallback: same optima).
+        warm_start: fast path only: start each level's active set from the previous solve of
+            the same structure (certified, so the answer is the cold solve's).
     """
 
     def __init__(

@@ -75,7 +75,7 @@ class KernelCascade:
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
-        self._guesses: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self._guesses: OrderedDict[bytes, tuple[np.ndarray, ...]] = OrderedDict()
         self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
         s = solver
         self._tols = np.array([s.rank_tol, s.feasibility_tol, DUAL_TOL])
@@ -86,10 +86,9 @@ class KernelCascade:
         start = time.perf_counter()
         n = hierarchy.validate(levels)
         J, lo, up, eq, ptr = stack_rows(levels)
-        side, gside, warm = self._guess(n, eq, ptr)
+        side, gside, status, warm = self._guess(n, eq, ptr)
         x = np.empty(n)
         w = np.empty(lo.size)
-        status = np.zeros(len(levels), dtype=np.int8)
         try:
             code = self._kernel.solve(
                 J,
@@ -111,6 +110,7 @@ class KernelCascade:
         except Exception:  # never let the fast path fail where the reference would not
             code = self._kernel.FALLBACK
         if code != self._kernel.OK:
+            status[:] = 0  # no kept statuses from a failed solve
             self.counts["fallback"] += 1
             sol = self.reference.solve(levels)
             sol.extras["kernel"] = "fallback"
@@ -135,9 +135,13 @@ class KernelCascade:
         entry = self._guesses.get(key)
         if entry is not None:
             self._guesses.move_to_end(key)
-            return entry[0], entry[1], self.warm_start
-        entry = (np.zeros(eq.size, dtype=np.int8), np.zeros((ptr.size, eq.size), np.int8))
+            return entry[0], entry[1], entry[2], self.warm_start
+        entry = (
+            np.zeros(eq.size, dtype=np.int8),
+            np.zeros((ptr.size, eq.size), np.int8),
+            np.zeros(ptr.size - 1, np.int8),
+        )
         self._guesses[key] = entry
         if len(self._guesses) > WARM_CACHE_SIZE:
             self._guesses.popitem(last=False)
-        return entry[0], entry[1], False
+        return entry[0], entry[1], entry[2], False
