@@ -1,0 +1,62 @@
+"""Fast task assembly: ``Equality.trusted`` / ``Inequality.trusted`` build the same tasks as the
+validating constructors (docs/performance.md), and the scenario tasks use them."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import hqp
+
+
+def assert_same_task(a, b):
+    assert type(a) is type(b) and a.name == b.name and a.icat == b.icat
+    for field in ("J", "lower", "upper", "reference", "activation"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+
+
+def test_trusted_equality_is_the_validated_equality():
+    J, b, act = np.arange(6.0).reshape(2, 3), np.array([1.0, -2.0]), np.array([0.5, 1.0])
+    assert_same_task(
+        hqp.Equality.trusted(J, b, name="e", activation=act, icat=(1e-3, 1e-2, 1.0)),
+        hqp.Equality(J, b, name="e", activation=act, icat=(1e-3, 1e-2, 1.0)),
+    )
+    assert_same_task(hqp.Equality.trusted(J, b), hqp.Equality(J, b))
+
+
+def test_trusted_inequality_is_the_validated_inequality():
+    J = np.eye(3)
+    for lower, upper, ref in [
+        (None, 0.2, None),
+        (np.array([-1.0, 0.5, -np.inf]), None, np.array([0.0, 0.1, 0.2])),
+        (-0.3, 0.3, 0.1),
+        (0.4, 0.9, None),
+    ]:
+        assert_same_task(
+            hqp.Inequality.trusted(J, lower, upper, name="i", reference=ref),
+            hqp.Inequality(J, lower, upper, name="i", reference=ref),
+        )
+
+
+def test_scenario_tasks_build_trusted_tasks_equal_to_validated_ones():
+    from hqp.scenarios.tasks import TASK_TYPES, Context
+
+    from hqp import robots
+
+    model = robots.load("robust")
+    kin = model.kinematics(np.array([10.5, 37.5, -38, 0.05, -0.06, 0.5]), model.q0)
+    ctx = Context(t=0.0, kin=kin, model=model, altitude=2.0, nu_measured=np.zeros(6))
+    for kind, cls in TASK_TYPES.items():
+        task, _ = cls(kind, model.nv).evaluate(ctx, 0.7)
+        if isinstance(task, hqp.Equality):
+            checked = hqp.Equality(task.J, task.target, task.name, task.activation, task.icat)
+        else:
+            checked = hqp.Inequality(
+                task.J,
+                task.lower,
+                task.upper,
+                task.name,
+                task.reference,
+                task.activation,
+                task.icat,
+            )
+        assert_same_task(task, checked)
