@@ -51,6 +51,9 @@ ANGULAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
 #: λ and threshold of the SVD-regularised pseudo-inverse in the manipulability task (docs/tasks.md).
 MANIPULABILITY_PINV_LAMBDA = 1e-4
 MANIPULABILITY_PINV_THRESHOLD = 1e-4
+#: Lower bound on σ_min(bJe) above which the manipulability gradient takes the normal equations
+#: instead of an SVD (see :meth:`Kinematics._manipulability_pinv`).
+NORMAL_EQUATIONS_MIN_SV = 1e-3
 
 
 def regularized_pinv(
@@ -158,10 +161,29 @@ class Kinematics:
         """
         n = self._model.n_arm
         J = np.zeros((1, n + 6))
-        pinv = regularized_pinv(self.bJe)
+        pinv = self._manipulability_pinv()
         # tr(A_k P) = Σ_ij A_k[i, j] P[j, i]: one matrix-vector product over flattened slices
         J[0, :n] = self.manipulability * (self.dbJe_dq.reshape(n, -1) @ pinv.T.reshape(-1))
         return J
+
+    def _manipulability_pinv(self) -> np.ndarray:
+        """``bJe⁺`` as :func:`regularized_pinv` gives it, without an SVD away from singularities.
+
+        With ``G = bJe bJeᵀ`` (m × m) and ``μ² = det G = Π σ_i²``, the arithmetic–geometric mean
+        inequality bounds the other singular values, ``Π_{i≠min} σ_i² ≤ (tr G/(m−1))^(m−1)``, so
+        ``σ_min ≥ μ / (tr G/(m−1))^((m−1)/2)``. Above :data:`NORMAL_EQUATIONS_MIN_SV` no singular
+        value is damped (the threshold is far below) and ``κ(G) ≤ ~4e6`` keeps the normal
+        equations ``bJe⁺ = bJeᵀ G⁻¹`` (one 6 × 6 solve) within ~1e-10 of the SVD's answer
+        (typically 1e-14). Below it: the SVD of :func:`regularized_pinv`.
+        """
+        Je = self.bJe
+        m, n = Je.shape
+        if 1 < m <= n:
+            G = Je @ Je.T
+            mean = float(np.trace(G)) / (m - 1)
+            if self.manipulability > NORMAL_EQUATIONS_MIN_SV * mean ** ((m - 1) / 2):
+                return np.linalg.solve(G, Je).T
+        return regularized_pinv(Je)
 
     # ---- task Jacobians (m × nv, control order) -------------------------------------------
 

@@ -60,3 +60,34 @@ def test_scenario_tasks_build_trusted_tasks_equal_to_validated_ones():
                 task.icat,
             )
         assert_same_task(task, checked)
+
+
+def test_manipulability_gradient_without_svd_matches_the_regularized_pinv_formula():
+    """``Jμ_k = μ tr(∂bJe/∂q_k bJe⁺)``: the normal-equations path (no SVD) against the SVD one,
+    and against central differences of μ (docs/tasks.md)."""
+    from hqp.robots.kinematics import regularized_pinv
+
+    from hqp import robots
+
+    model = robots.load("robust")
+    rng = np.random.default_rng(1)
+    eta = np.zeros(6)
+    for _ in range(20):
+        q = rng.uniform(model.jlmin, model.jlmax)
+        kin = model.kinematics(eta, q)
+        n = model.n_arm
+        svd = kin.manipulability * (
+            kin.dbJe_dq.reshape(n, -1) @ regularized_pinv(kin.bJe).T.reshape(-1)
+        )
+        got = kin.manipulability_jacobian[0, :n]
+        np.testing.assert_allclose(got, svd, rtol=0, atol=1e-10 * (1 + np.abs(svd).max()))
+        h = 1e-6
+        fd = [
+            (
+                model.kinematics(eta, q + h * e).manipulability
+                - model.kinematics(eta, q - h * e).manipulability
+            )
+            / (2 * h)
+            for e in np.eye(n)
+        ]
+        np.testing.assert_allclose(got, fd, atol=1e-6)
