@@ -25,72 +25,14 @@ from .icat import DAMPING_PARAMS, ICAT
 from .solution import Solution
 
 
-def _compiled():
-    from numba import njit  # imported on first use: ``import hqp`` stays light
-
-    @njit(cache=True)
-    def reg_pinv_sym(M, lam, thr):  # pragma: no cover - compiled
-        S = 0.5 * (M + M.T)
-        ev, V = np.linalg.eigh(S)
-        f = np.empty(ev.size)
-        for i in range(ev.size):
-            s = abs(ev[i])
-            t = min(max(s / thr, 0.0), 1.0)
-            p = lam * (0.5 * np.cos(np.pi * t) + 0.5)
-            f[i] = ev[i] / (ev[i] * ev[i] + p) if (ev[i] != 0.0 or p > 0.0) else 0.0
-        return (V * f) @ V.T
-
-    @njit(cache=True)
-    def task(a, J, Q, rho, xdot, lam, thr, eta):  # pragma: no cover - compiled
-        n = Q.shape[0]
-        X = J @ Q
-        XtAA = X.T * (a * a)
-        base = XtAA @ X + (X.T * ((1.0 - a) * a)) @ X
-        I_Q = np.eye(n) - Q
-        P1 = reg_pinv_sym(base + eta * (I_Q.T @ I_Q), lam, thr) @ XtAA
-        P2 = reg_pinv_sym(base, lam, thr) @ XtAA
-        QP2W = Q @ P2 @ (X @ P1)
-        rho_new = rho - QP2W @ (J @ rho) + QP2W @ xdot
-        Q_new = Q @ (np.eye(n) - P2 @ X)
-        return Q_new, rho_new
-
-    @njit(cache=True)
-    def solve(J, a, xdot, ptr, params, damping):  # pragma: no cover - compiled
-        n = J.shape[1]
-        Q = np.eye(n)
-        rho = np.zeros(n)
-        for k in range(ptr.size - 1):
-            s, e = ptr[k], ptr[k + 1]
-            Q, rho = task(
-                a[s:e],
-                np.ascontiguousarray(J[s:e]),
-                Q,
-                rho,
-                xdot[s:e],
-                params[k, 0],
-                params[k, 1],
-                params[k, 2],
-            )
-        Q, rho = task(
-            np.ones(n), np.eye(n), Q, rho, np.zeros(n), damping[0], damping[1], damping[2]
-        )
-        return Q, rho
-
-    return solve
-
-
-_SOLVE = None
-
-
 class FastICAT(ICAT):
     """:class:`hqp.ICAT` with the compiled step; same interface, same answers to round-off."""
 
     def __init__(self, damping: tuple[float, float, float] = DAMPING_PARAMS):
         super().__init__(damping)
-        global _SOLVE
-        if _SOLVE is None:
-            _SOLVE = _compiled()
-        self._solve = _SOLVE
+        from . import _icat_kernel  # numba compiles or loads its cache here, not at import
+
+        self._solve = _icat_kernel.solve
         self._damping = np.array(self.damping, dtype=float)
         self.fallbacks = 0
 
