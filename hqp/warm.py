@@ -29,7 +29,7 @@ import numpy as np
 from . import hierarchy
 from .hierarchy import Level
 from .solution import Solution
-from .tasks import Equality
+from .tasks import Equality, Task
 
 if TYPE_CHECKING:
     from .cascade import CascadeQP
@@ -50,14 +50,14 @@ _STATUS = {1: "closed-form", 2: "active-set", 3: "locked"}
 def stack_rows(levels: Sequence[Level]):
     """``(J, lower, upper, is_equality, ptr)`` of a validated hierarchy, levels stacked in order
     (``ptr[k]:ptr[k + 1]`` are level ``k``'s rows; ``is_equality`` as ``uint8``)."""
-    tasks = []
+    tasks: list[Task] = []
     ptr = [0]
     for level in levels:
         tasks.extend(level)
         ptr.append(ptr[-1] + sum(t.J.shape[0] for t in level))
     J = np.concatenate([t.J for t in tasks])
-    lo = np.concatenate([t.lower for t in tasks])
-    up = np.concatenate([t.upper for t in tasks])
+    lo = np.concatenate([t.lower for t in tasks])  # type: ignore[attr-defined]
+    up = np.concatenate([t.upper for t in tasks])  # type: ignore[attr-defined]
     eq = np.repeat(
         np.array([isinstance(t, Equality) for t in tasks], dtype=np.uint8),
         [t.J.shape[0] for t in tasks],
