@@ -1,7 +1,7 @@
 """Solve time per method on random UVMS-sized stacks, and how it scales (docs/performance.md).
 
     python -m hqp.bench.stack_speed [--repeats 300] [--stacks 20] [--quick]
-    python -m hqp.bench.stack_speed --missions q10-small q6   # whole steps, from trajectory.csv
+    python -m hqp.bench.stack_speed --missions q6 q10-small --duration 15   # whole steps
 
 Methods, interleaved stack by stack (the machine is shared: ratios within one run are the
 result, absolute numbers move with the load): the reference cascade (numpy, quadprog), the
@@ -124,26 +124,32 @@ def report_scaling(repeats: int, quick: bool) -> None:
         print(f"| {L} | {n} | {cells} |")
 
 
-def report_missions(names: list[str]) -> None:
-    """Whole-step times of missions, reference and fast solvers run alternately."""
-    import tempfile
-    from pathlib import Path
+def report_missions(names: list[str], duration: float | None, repeats: int = 2) -> None:
+    """Whole-step times (kinematics + tasks + solves, the simulator's own columns) of missions,
+    reference and fast solvers alternated ``repeats`` times in this process."""
+    from hqp.scenarios import spec
+    from hqp.scenarios.simulator import Simulation, make_solver
 
-    from hqp.cli import main as cli
-
-    print("\n| mission | solver | median step µs | p95 step µs | median solve µs |")
-    print("|---|---|---:|---:|---:|")
-    with tempfile.TemporaryDirectory() as tmp:
-        for mission in names:
-            for solver in ("cascade-ref", "cascade", "icat-ref", "icat"):
-                out = Path(tmp) / f"{mission}-{solver}"
-                cli(["run", mission, "--solver", solver, "--out", str(out)])
-                data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
-                step, solve = data["step_time"] * 1e6, data["solve_time"] * 1e6
-                print(
-                    f"| {mission} | {solver} | {np.median(step):.0f} | "
-                    f"{np.percentile(step, 95):.0f} | {np.median(solve):.0f} |"
-                )
+    solvers = ("cascade-ref", "cascade", "icat-ref", "icat")
+    parts = ("kinematics_time", "task_time", "solve_time", "step_time")
+    print("\n| mission | solver | kinematics | tasks | solve | whole step | step ÷ reference |")
+    print("|---|---|---:|---:|---:|---:|---:|")
+    for mission in names:
+        scenario = spec.load(mission)
+        runs: dict[str, list] = {s: [] for s in solvers}
+        for _ in range(repeats):
+            for solver in solvers:
+                columns = Simulation(scenario, make_solver(solver)).run(duration=duration).columns
+                runs[solver].append({k: columns[k] * 1e6 for k in parts})
+        med = {}
+        for solver in solvers:
+            cols = {k: np.concatenate([r[k] for r in runs[solver]]) for k in parts}
+            med[solver] = float(np.median(cols["step_time"]))
+            ref = med[solver.removesuffix("-ref") + "-ref"]
+            cells = " | ".join(
+                f"{np.median(cols[k]):.0f}/{np.percentile(cols[k], 95):.0f}" for k in parts
+            )
+            print(f"| {mission} | `{solver}` | {cells} | {med[solver] / ref:.2f} |")
 
 
 def main(argv=None) -> None:
@@ -152,11 +158,12 @@ def main(argv=None) -> None:
     parser.add_argument("--stacks", type=int, default=20)
     parser.add_argument("--quick", action="store_true", help="fewer repeats, no scaling of numpy")
     parser.add_argument("--missions", nargs="*", help="time whole steps of these missions")
+    parser.add_argument("--duration", type=float, help="mission seconds (default: the whole)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     limit_blas_threads()
     if args.missions:
-        report_missions(args.missions)
+        report_missions(args.missions, args.duration)
         return
     repeats = 30 if args.quick else args.repeats
     print(
