@@ -75,7 +75,8 @@ class KernelCascade:
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
-        self._guesses: OrderedDict[bytes, tuple[np.ndarray, ...]] = OrderedDict()
+        self._guesses: OrderedDict[tuple, tuple[np.ndarray, ...]] = OrderedDict()
+        self._bounds: dict[tuple, list[int]] = {}
         self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
         s = solver
         self._tols = np.array([s.rank_tol, s.feasibility_tol, DUAL_TOL])
@@ -85,8 +86,17 @@ class KernelCascade:
     def solve(self, levels: Sequence[Level]) -> Solution:
         start = time.perf_counter()
         n = hierarchy.validate(levels)
-        J, lo, up, eq, ptr = stack_rows(levels)
-        side, gside, status, warm = self._guess(n, eq, ptr)
+        tasks: list[Task] = []
+        sizes = []
+        for level in levels:
+            tasks.extend(level)
+            sizes.append(len(level))
+        # the structure: what the kept guesses (and the row flags ``eq``, ``ptr``) depend on
+        key = (n, tuple(sizes), tuple((t.J.shape[0], isinstance(t, Equality)) for t in tasks))
+        eq, ptr, side, gside, status, warm = self._structure(key, levels)
+        J = np.concatenate([t.J for t in tasks])
+        lo = np.concatenate([t.lower for t in tasks])  # type: ignore[attr-defined]
+        up = np.concatenate([t.upper for t in tasks])  # type: ignore[attr-defined]
         x = np.empty(n)
         w = np.empty(lo.size)
         try:
@@ -118,7 +128,7 @@ class KernelCascade:
             return sol
         self.counts["kernel"] += 1
         self.counts["warm"] += warm
-        bounds = ptr.tolist()
+        bounds = self._bounds[key]
         return Solution(
             x=x,
             slacks=[w[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)],
@@ -129,19 +139,24 @@ class KernelCascade:
             extras={"kernel": "numba", "warm": warm},
         )
 
-    def _guess(self, n: int, eq: np.ndarray, ptr: np.ndarray):
-        """The kept guesses of this structure (``warm`` True) or fresh zero ones."""
-        key = n.to_bytes(4, "little") + ptr.tobytes() + eq.tobytes()
+    def _structure(self, key: tuple, levels: Sequence[Level]):
+        """``(eq, ptr, side, gside, status, warm)`` of this structure: the kept guesses
+        (``warm`` True) or, for a structure not seen (recently), fresh ones."""
         entry = self._guesses.get(key)
         if entry is not None:
             self._guesses.move_to_end(key)
-            return entry[0], entry[1], entry[2], self.warm_start
+            return (*entry, self.warm_start)
+        _, _, _, eq, ptr = stack_rows(levels)
         entry = (
+            eq,
+            ptr,
             np.zeros(eq.size, dtype=np.int8),
             np.zeros((ptr.size, eq.size), np.int8),
             np.zeros(ptr.size - 1, np.int8),
         )
         self._guesses[key] = entry
+        self._bounds[key] = ptr.tolist()
         if len(self._guesses) > WARM_CACHE_SIZE:
-            self._guesses.popitem(last=False)
-        return entry[0], entry[1], entry[2], False
+            old, _ = self._guesses.popitem(last=False)
+            del self._bounds[old]
+        return (*entry, False)
