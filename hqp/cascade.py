@@ -74,6 +74,10 @@ class CascadeQP:
             singular value of the unconstrained rows reveals. With ``μ > 0`` each equality
             level is off its exact optimum by a relative ``μ/σ²``; ``0`` gives the exact
             lexicographic answer.
+        kernel: ``"numpy"`` (this readable reference) or ``"numba"`` (the compiled fast path of
+            docs/performance.md, with this reference as its fallback: same optima).
+        warm_start: fast path only: start each level's active set from the previous solve of
+            the same structure (certified, so the answer is the cold solve's).
     """
 
     transitions = "blend"  # hqp.protocol: the two actions' answers blended
@@ -89,6 +93,8 @@ class CascadeQP:
         feasibility_tol: float = FEASIBILITY_TOL,
         proximal_refinements: int | None = None,
         damping: float = 0.0,
+        kernel: str = "numpy",
+        warm_start: bool = True,
     ):
         self.backend = resolve_backend(backend)
         self.settings = {**BACKEND_SETTINGS.get(self.backend, {}), **(settings or {})}
@@ -105,6 +111,8 @@ class CascadeQP:
         self.proximal_refinements = (
             default_refinements if proximal_refinements is None else proximal_refinements
         )
+        # kernel="numba": the compiled fast path, this reference as its fallback (hqp/warm.py)
+        self._fast = None if kernel == "numpy" else _fast_path(self, kernel, warm_start)
 
     def __repr__(self) -> str:
         extra = f", damping={self.damping:g}" if self.damping else ""
@@ -112,6 +120,8 @@ class CascadeQP:
 
     def solve(self, levels: Sequence[Level]) -> Solution:
         """Solve ``levels`` (highest priority first) and return the :class:`Solution`."""
+        if self._fast is not None:
+            return self._fast.solve(levels)
         start = time.perf_counter()
         n = hierarchy.validate(levels)
         stacked = [hierarchy.stack(level) for level in levels]
@@ -131,6 +141,14 @@ class CascadeQP:
             solve_time=time.perf_counter() - start,
             qp_calls=run.qp_calls,
         )
+
+
+def _fast_path(solver: CascadeQP, kernel: str, warm_start: bool):
+    from .warm import KERNELS, KernelCascade
+
+    if kernel not in KERNELS:
+        raise ConfigurationError(f"unknown cascade kernel {kernel!r}; use one of {KERNELS}")
+    return KernelCascade(solver, warm_start)
 
 
 class _Run:

@@ -23,7 +23,10 @@ from hqp.protocol import HierarchySolver
 MISSION_DAMPING = 1e-3
 #: The cascade's backend when a name gives none.
 DEFAULT_BACKEND = "quadprog"
+#: The missions' solvers: the compiled fast paths (hqp.icat_fast, CascadeQP(kernel="numba"));
+#: a ``-ref`` suffix names the readable numpy references they are tested against.
 KINDS = ("icat", "cascade", "cascade-exact")
+REF_SUFFIX = "-ref"
 
 
 @dataclass(frozen=True)
@@ -32,11 +35,13 @@ class SolverName:
 
     kind: str  # one of KINDS
     backend: str | None = None  # canonical qpsolvers name; None for iCAT
+    reference: bool = False  # the numpy reference instead of the compiled fast path
 
     @property
     def label(self) -> str:
         """Canonical name, backend included: ``icat``, ``cascade:quadprog``, …"""
-        return self.kind if self.backend is None else f"{self.kind}:{self.backend}"
+        kind = self.kind + (REF_SUFFIX if self.reference else "")
+        return kind if self.backend is None else f"{kind}:{self.backend}"
 
     @property
     def method(self) -> str:
@@ -51,8 +56,13 @@ class SolverName:
     def make(self) -> HierarchySolver:
         """A fresh solver object, as missions build it."""
         if self.backend is None:
-            return hqp.ICAT()
-        return hqp.CascadeQP(backend=self.backend, damping=self.damping)
+            if self.reference:
+                return hqp.ICAT()
+            from hqp.icat_fast import FastICAT
+
+            return FastICAT()
+        kernel = "numpy" if self.reference else "numba"
+        return hqp.CascadeQP(backend=self.backend, damping=self.damping, kernel=kernel)
 
 
 def parse(name: str) -> SolverName:
@@ -60,13 +70,16 @@ def parse(name: str) -> SolverName:
     (:class:`hqp.UnknownBackendError` for a backend that is not installed)."""
     text = str(name).strip()
     kind, _, backend = text.partition(":")
+    reference = kind.endswith(REF_SUFFIX)
+    kind = kind.removesuffix(REF_SUFFIX)
     if kind == "icat" and not backend:
-        return SolverName("icat")
+        return SolverName("icat", reference=reference)
     if kind not in KINDS[1:]:
         raise hqp.ConfigurationError(
             f"unknown solver {name!r}; use icat, cascade[:BACKEND] or cascade-exact[:BACKEND]"
+            f" (a {REF_SUFFIX!r} suffix runs the numpy reference, e.g. cascade-ref:daqp)"
         )
-    return SolverName(kind, resolve_backend(backend or DEFAULT_BACKEND))
+    return SolverName(kind, resolve_backend(backend or DEFAULT_BACKEND), reference)
 
 
 def make_solver(name: str) -> HierarchySolver:

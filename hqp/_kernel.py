@@ -1,0 +1,412 @@
+"""The compiled cascade kernel (docs/performance.md): the whole lexicographic solve in one call.
+
+It computes what :mod:`hqp.cascade` computes — the same levels, locks and tolerances — on the
+rows of the whole hierarchy stacked into one matrix ``J`` (``ptr[k]:ptr[k+1]`` are level ``k``'s
+rows), with three paths per level:
+
+1. **Closed form**: Tikhonov/min-norm least squares of the level's equality rows in the locked
+   nullspace ``x + Z z``; accepted when it meets the level's inequality rows and every locked
+   inequality (``FEASIBILITY_TOL``), exactly as the reference.
+2. **Active set with a KKT certificate**. The level objective ``½Σ dist²(J_i ẏ, [l_i, u_i])``
+   is a convex, C¹, piecewise quadratic; a *guess* names, for each inequality row, the piece
+   (``side`` −1: below ``l``, +1: above ``u``, 0: inside) and, for each locked inequality, whether
+   it is held at a bound (``gside``). On a guess the level is an equality-constrained least
+   squares, solved exactly; the guess is *certified* when the answer lies in the pieces it named,
+   meets every inactive lock, has stationarity residual ≈ 0 and multipliers of the right sign —
+   the KKT conditions of a convex problem, hence a proof of optimality. An uncertified guess is
+   updated from the violations (primal–dual active-set step) up to ``max_iter`` times. The guess
+   starts from the previous control step's (warm start) or from the closed form's violations.
+3. **Fallback**: the kernel returns ``FALLBACK`` and the caller solves with the reference.
+
+Row kinds (``kind``): 0 equality, 1 inequality with ``l = u`` (always a least-squares row),
+2 inequality with a finite side, 3 inequality with no finite side (ignored).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._active_set import (
+    PROXIMAL_EPS,
+    _certified,
+    _eqp,
+    _locks_feasible,
+    _primal_active_set,
+    _restrict,
+    _row_dot,
+    _rows_times,
+    _tol,
+)
+from ._linalg import min_norm_lstsq
+
+OK = 0
+FALLBACK = 1
+#: Per-level status codes written to ``status`` (0 unused).
+CLOSED_FORM, ACTIVE_SET, LOCKED = 1, 2, 3
+
+
+@njit(cache=True)
+def _lock(
+    J, lo, up, kind, a, b, x, Z, closed_form, active_tol, rank_tol, gidx, ng, glo, gup
+):  # pragma: no cover - compiled
+    """Lock level rows ``a:b`` at ``x``: pinned rows into ``Z``, the others as inequalities.
+
+    Pinned: ``l = u`` rows, equality rows (unless ``closed_form``: ``Z`` already excludes them)
+    and, after an active-set solve, rows with ``|w| > active_tol``. Returns ``(Z, ng)``.
+    """
+    pinned = np.empty(b - a, dtype=np.int64)
+    npin = 0
+    for i in range(a, b):
+        if kind[i] == 3 or (closed_form and kind[i] == 0):
+            continue
+        v = _row_dot(J, i, x)
+        w = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
+        if kind[i] <= 1 or (not closed_form and abs(w) > active_tol):
+            pinned[npin] = i
+            npin += 1
+        else:
+            gidx[ng] = i
+            glo[i] = min(lo[i], v)
+            gup[i] = max(up[i], v)
+            ng += 1
+    return _restrict(J, pinned[:npin], Z, rank_tol), ng
+
+
+@njit(cache=True)
+def _warm_guess(
+    lo, up, kind, a, b, gidx, ng, glo, gup, side_store, gside_row, side, gs
+):  # pragma: no cover - compiled
+    """The previous step's working set, cleaned of sides that have no finite bound now."""
+    for i in range(a, b):
+        s = side_store[i]
+        if kind[i] != 2 or (s < 0 and not np.isfinite(lo[i])) or (s > 0 and not np.isfinite(up[i])):
+            s = 0
+        side[i - a] = s
+    for t in range(ng):
+        i = gidx[t]
+        s = gside_row[i]
+        if (s < 0 and not np.isfinite(glo[i])) or (s > 0 and not np.isfinite(gup[i])):
+            s = 0
+        gs[t] = s
+
+
+@njit(cache=True)
+def _solve_level(
+    J,
+    lo,
+    up,
+    kind,
+    a,
+    b,
+    x,
+    Z,
+    mu,
+    gidx,
+    ng,
+    glo,
+    gup,
+    side_store,
+    gside_row,
+    warm,
+    tols,
+    max_iter,
+    final,
+    allow_primal,
+):  # pragma: no cover - compiled
+    """Active-set path of one level: the warm working set if it is certified at once, else (if
+    ``allow_primal``) the primal active set from ``z = 0``, whose answer is certified too.
+    Returns ``(ok, y)``."""
+    rank_tol = tols[0]
+    GZ = _rows_times(J, gidx[:ng], Z)
+    gn = np.zeros(ng)
+    gx = np.zeros(ng)
+    for t in range(ng):
+        gn[t] = np.sqrt(np.sum(GZ[t] ** 2))
+        gx[t] = _row_dot(J, gidx[t], x)
+    side = np.zeros(b - a, dtype=np.int8)
+    gs = np.zeros(ng, dtype=np.int8)
+    ok = False
+    y = x
+    if warm:
+        _warm_guess(lo, up, kind, a, b, gidx, ng, glo, gup, side_store, gside_row, side, gs)
+        for t in range(ng):
+            if gn[t] <= rank_tol:
+                gs[t] = 0
+        z, nu, gap, scale = _eqp(
+            J,
+            lo,
+            up,
+            kind,
+            a,
+            b,
+            x,
+            Z,
+            mu,
+            gidx,
+            ng,
+            glo,
+            gup,
+            GZ,
+            gn,
+            gx,
+            side,
+            gs,
+            rank_tol,
+            final,
+            0.0,
+            np.zeros(Z.shape[1]),
+        )
+        y = x + Z @ z
+        ok = _certified(
+            J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
+        )
+    if not ok and allow_primal:
+        done, z = _primal_active_set(
+            J,
+            lo,
+            up,
+            kind,
+            a,
+            b,
+            x,
+            Z,
+            mu,
+            gidx,
+            ng,
+            glo,
+            gup,
+            GZ,
+            gn,
+            gx,
+            side,
+            gs,
+            tols,
+            max_iter,
+            final,
+        )
+        if done:
+            z, nu, gap, scale = _eqp(
+                J,
+                lo,
+                up,
+                kind,
+                a,
+                b,
+                x,
+                Z,
+                mu,
+                gidx,
+                ng,
+                glo,
+                gup,
+                GZ,
+                gn,
+                gx,
+                side,
+                gs,
+                rank_tol,
+                final,
+                PROXIMAL_EPS,
+                z,
+            )
+            y = x + Z @ z
+            ok = _certified(
+                J,
+                lo,
+                up,
+                kind,
+                a,
+                b,
+                y,
+                nu,
+                gap,
+                scale,
+                gidx,
+                ng,
+                glo,
+                gup,
+                gn,
+                side,
+                gs,
+                tols,
+                final,
+            )
+    if ok:
+        for i in range(a, b):
+            side_store[i] = side[i - a]
+        gside_row[:] = 0
+        for t in range(ng):
+            gside_row[gidx[t]] = gs[t]
+    return ok, y
+
+
+@njit(cache=True)
+def row_kinds(lo, up, eq):  # pragma: no cover - compiled
+    """Row kinds of the module docstring from the bounds and the equality flags."""
+    kind = np.empty(lo.size, dtype=np.int8)
+    for i in range(lo.size):
+        if eq[i]:
+            kind[i] = 0
+        elif lo[i] == up[i]:
+            kind[i] = 1
+        elif np.isfinite(lo[i]) or np.isfinite(up[i]):
+            kind[i] = 2
+        else:
+            kind[i] = 3
+    return kind
+
+
+@njit(cache=True)
+def solve(
+    J, lo, up, eq, ptr, mu, tols, active_tol, max_iter, side, gside, warm, x, w, status
+):  # pragma: no cover - compiled
+    """The cascade on the stacked rows; writes ``x``, the slacks ``w`` and ``status``; returns OK
+    or FALLBACK. With ``warm``, ``status`` holds the previous solve's statuses on entry: a level
+    that needed the active set then tries its kept working set before the closed form.
+
+    ``eq[i]`` is 1 for an equality row (:func:`row_kinds` derives the kinds).
+    ``tols = (rank_tol, feasibility_tol, dual_tol)``; ``side`` (rows) and ``gside``
+    (levels + 1 × rows) hold the active-set guesses, read when ``warm`` and always rewritten.
+    """
+    rank_tol, feas_tol = tols[0], tols[1]
+    M, n = J.shape
+    L = ptr.size - 1
+    kind = row_kinds(lo, up, eq)
+    x[:] = 0.0
+    Z = np.eye(n)
+    gidx = np.empty(M, dtype=np.int64)
+    glo = np.zeros(M)
+    gup = np.zeros(M)
+    ng = 0
+    for k in range(L):
+        a, b = ptr[k], ptr[k + 1]
+        if Z.shape[1] == 0:
+            status[k] = LOCKED
+            continue
+        eq = np.empty(b - a, dtype=np.int64)
+        m_eq = 0
+        for i in range(a, b):
+            if kind[i] == 0:
+                eq[m_eq] = i
+                m_eq += 1
+        mu_k = mu if m_eq > 0 else 0.0
+        if warm and status[k] == ACTIVE_SET:  # last step needed the active set: try it first
+            ok, y = _solve_level(
+                J,
+                lo,
+                up,
+                kind,
+                a,
+                b,
+                x,
+                Z,
+                mu_k,
+                gidx,
+                ng,
+                glo,
+                gup,
+                side,
+                gside[k],
+                True,
+                tols,
+                max_iter,
+                False,
+                False,
+            )
+            if ok:
+                x[:] = y
+                Z, ng = _lock(
+                    J, lo, up, kind, a, b, x, Z, False, active_tol, rank_tol, gidx, ng, glo, gup
+                )
+                continue
+        cand = x.copy()
+        Zc = Z
+        if m_eq > 0:
+            rows = eq[:m_eq]
+            rhs = np.empty(m_eq)
+            for t in range(m_eq):
+                rhs[t] = lo[rows[t]] - _row_dot(J, rows[t], x)
+            u, Q, kq = min_norm_lstsq(_rows_times(J, rows, Z), rhs, mu_k, rank_tol)
+            cand = x + Z @ u
+            Zc = Z @ np.ascontiguousarray(Q[:, kq:])
+        feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)
+        for i in range(a, b):
+            if feasible and (kind[i] == 1 or kind[i] == 2):
+                v = _row_dot(J, i, cand)
+                if v < lo[i] - _tol(feas_tol, lo[i]) or v > up[i] + _tol(feas_tol, up[i]):
+                    feasible = False
+        if feasible:
+            x[:] = cand
+            for i in range(a, b):
+                side[i] = 0
+            gside[k, :] = 0
+            Z, ng = _lock(
+                J, lo, up, kind, a, b, x, Zc, True, active_tol, rank_tol, gidx, ng, glo, gup
+            )
+            status[k] = CLOSED_FORM
+            continue
+        ok, y = _solve_level(
+            J,
+            lo,
+            up,
+            kind,
+            a,
+            b,
+            x,
+            Z,
+            mu_k,
+            gidx,
+            ng,
+            glo,
+            gup,
+            side,
+            gside[k],
+            warm,
+            tols,
+            max_iter,
+            False,
+            True,
+        )
+        if not ok:
+            return FALLBACK
+        x[:] = y
+        Z, ng = _lock(J, lo, up, kind, a, b, x, Z, False, active_tol, rank_tol, gidx, ng, glo, gup)
+        status[k] = ACTIVE_SET
+    if Z.shape[1] > 0:
+        cand = x - Z @ (Z.T @ x)
+        if _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol):
+            x[:] = cand
+        else:
+            ok, y = _solve_level(
+                J,
+                lo,
+                up,
+                kind,
+                0,
+                0,
+                x,
+                Z,
+                0.0,
+                gidx,
+                ng,
+                glo,
+                gup,
+                side,
+                gside[L],
+                warm,
+                tols,
+                max_iter,
+                True,
+                True,
+            )
+            if not ok:
+                return FALLBACK
+            x[:] = y
+    for i in range(n):
+        if not np.isfinite(x[i]):
+            return FALLBACK
+    for i in range(M):
+        v = _row_dot(J, i, x)
+        w[i] = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
+    return OK
