@@ -291,35 +291,9 @@ def solve(
                 eq[m_eq] = i
                 m_eq += 1
         mu_k = mu if m_eq > 0 else 0.0
-        if warm and status[k] == ACTIVE_SET:  # last step needed the active set: try it first
-            ok, y = _solve_level(
-                J,
-                lo,
-                up,
-                kind,
-                a,
-                b,
-                x,
-                Z,
-                mu_k,
-                gidx,
-                ng,
-                glo,
-                gup,
-                side,
-                gside[k],
-                True,
-                tols,
-                max_iter,
-                False,
-                False,
-            )
-            if ok:
-                x[:] = y
-                Z, ng = _lock(
-                    J, lo, up, kind, a, b, x, Z, False, active_tol, rank_tol, gidx, ng, glo, gup
-                )
-                continue
+        # The closed form comes first even when the last step needed the active set: a level
+        # whose optimum is not unique (e.g. inequalities all met) must end at the point the cold
+        # solve reaches, or the damped levels below it (μ‖Δẏ‖² from that point) would differ.
         cand = x.copy()
         Zc = Z
         if m_eq > 0:
