@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 import qpsolvers
-from scipy import optimize, sparse
+from scipy import sparse
 
 from .errors import BackendError, UnknownBackendError
 
@@ -122,76 +122,8 @@ def solve_dense_qp(P, q, M, lower, upper, backend: str, settings: dict, level: i
     return x
 
 
-#: Backends whose answers are exact vertices of their active set; the others get polished.
-ACTIVE_SET_BACKENDS = frozenset({"quadprog", "daqp", "qpoases", "qpalm_exact"})
-#: Distances to a bound (unit rows, relative) under which :func:`polish` guesses a row active,
-#: tried in turn: tight first, looser for a backend that stopped farther from its vertex.
-POLISH_ACTIVE_TOLS = (1e-7, 1e-5, 1e-3)
-#: Feasibility the polished point must keep (unit rows).
-POLISH_FEASIBILITY_TOL = 1e-10
-
-
-#: Stationarity residual accepted by the KKT certificate of :func:`polish` (relative).
-POLISH_STATIONARITY_TOL = 1e-9
-
-
-def polish(P, q, M, lower, upper, x) -> tuple[np.ndarray, bool]:
-    """Exact answer on the active set guessed from an approximate ``x`` (as OSQP's polishing).
-
-    Rows within a tolerance of a bound (each of POLISH_ACTIVE_TOLS in turn, until one guess is
-    certified) are taken as equalities and the equality-constrained QP is solved exactly
-    (least-squares KKT solve, so dependent rows are fine). Returns the best feasible point
-    found (``x`` if none improves on it) and whether it is *certified* optimal: primal feasible
-    with multipliers of the right sign, which for a convex QP is a proof of optimality.
-    First-order and proximal backends (OSQP, ProxQP) are accurate only to their tolerance; this
-    makes them exact whenever their iterate reveals the active set.
-    """
-
-    def objective(v):
-        return 0.5 * v @ P @ v + q @ v
-
-    best, best_value = x, objective(x) + 1e-15 * (1 + abs(objective(x)))
-    for tol in POLISH_ACTIVE_TOLS:
-        sol, feasible, certified = _solve_on_active_set(P, q, M, lower, upper, x, tol)
-        if feasible and objective(sol) <= best_value:
-            best, best_value = sol, objective(sol)
-        if certified:
-            return sol, True
-    return best, False
-
-
-def _solve_on_active_set(P, q, M, lower, upper, x, tol):
-    y = M @ x
-    with np.errstate(invalid="ignore"):  # inf − inf on absent bounds: those rows are never active
-        at_lo = np.isfinite(lower) & (np.abs(y - lower) <= tol * (1 + np.abs(lower)))
-        at_up = ~at_lo & np.isfinite(upper) & (np.abs(y - upper) <= tol * (1 + np.abs(upper)))
-    active = at_lo | at_up
-    A = M[active]
-    b = np.where(at_lo, lower, upper)[active]
-    n = x.size
-    K = np.zeros((n + A.shape[0], n + A.shape[0]))
-    K[:n, :n], K[:n, n:], K[n:, :n] = P, A.T, A
-    sol = np.linalg.lstsq(K, np.concatenate([-q, b]), rcond=None)[0][:n]
-    y = M @ sol
-    feasible = bool(
-        np.all(y >= lower - POLISH_FEASIBILITY_TOL) and np.all(y <= upper + POLISH_FEASIBILITY_TOL)
-    )
-    certified = feasible and _kkt_multipliers_exist(P @ sol + q, A, at_up[active])
-    return sol, feasible, certified
-
-
-def _kkt_multipliers_exist(gradient, A, at_upper) -> bool:
-    """Is there λ with ``gradient + Aᵀλ = 0``, λ ≥ 0 on upper-bound rows, ≤ 0 on lower ones?
-
-    Solved as a non-negative least-squares problem, so degenerate vertices (more active rows
-    than freedoms, many valid λ) are certified whenever one sign-correct λ exists.
-    """
-    sign = np.where(at_upper, 1.0, -1.0)
-    if A.shape[0] == 0:
-        residual = np.linalg.norm(gradient)
-    else:
-        residual = optimize.nnls((A * sign[:, None]).T, -gradient)[1]
-    return residual <= POLISH_STATIONARITY_TOL * (1 + np.linalg.norm(gradient))
+#: Active-set backends: an answer they do not flag as found is not a useful guess.
+EXACT_BACKENDS = frozenset({"quadprog", "daqp", "qpoases"})
 
 
 def _equilibrate(P, q, M, lower, upper):
@@ -240,15 +172,11 @@ def _solve_qpsolvers(P, q, M, lower, upper, backend, settings, level) -> np.ndar
         warnings.simplefilter("ignore")
         sol = qpsolvers.solve_problem(problem, solver=backend, **settings)
     x = None if sol.x is None else np.asarray(sol.x, dtype=float)
-    if backend in ACTIVE_SET_BACKENDS:
-        if sol.found and x is not None:
-            return x
-    elif x is not None and np.all(np.isfinite(x)):
-        x, certified = polish(P, q, M, lower, upper, x)
-        # An iterate that stopped short (iteration limit, "inaccurate") is still accepted when
-        # its polished active set carries a KKT optimality certificate.
-        if sol.found or certified:
-            return x
+    # An iterate that stopped short (iteration limit, "inaccurate") is still returned: the
+    # cascade polishes every answer and keeps it only when its KKT certificate holds
+    # (hqp.active_set), so an uncertified answer is never used silently.
+    if x is not None and np.all(np.isfinite(x)) and (sol.found or backend not in EXACT_BACKENDS):
+        return x
     raise BackendError(
         f"level {level}: backend {backend!r} found no solution (status: {_status(sol)})",
         level=level,

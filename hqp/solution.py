@@ -21,6 +21,16 @@ class Solution:
         backend: the QP backend name, or ``"icat"``.
         solve_time: wall time of the whole solve (s).
         qp_calls: number of backend QPs solved.
+        fallbacks: level index (0-based, as ``slacks``; ``len(slacks)`` is the final
+            minimum-norm stage) → why that level did not take the backend's certified answer
+            and which exact path replaced it (docs/numerics.md). Empty when none was needed.
+        dropped: level index → number of directions whose singular value (of row-normalised
+            rows) fell below ``CascadeNumerics.rank_tol`` and was treated as zero at that level
+            (round-off zeros below ``roundoff_tol`` are not counted).
+        level_times: wall time of each level (s), one entry per level.
+        active_sets: per level, the indices (task-row order) of that level's inequality rows
+            active at the optimum: at one of their bounds or beyond it.
+        extras: free-form information for callers.
     """
 
     x: np.ndarray
@@ -29,6 +39,10 @@ class Solution:
     backend: str
     solve_time: float = 0.0
     qp_calls: int = 0
+    fallbacks: dict[int, str] = field(default_factory=dict)
+    dropped: dict[int, int] = field(default_factory=dict)
+    level_times: list[float] = field(default_factory=list)
+    active_sets: list[np.ndarray] = field(default_factory=list)
     extras: dict = field(default_factory=dict)
 
     @property

@@ -1,0 +1,246 @@
+"""hqp's own exact level solver: least squares under two-sided linear constraints.
+
+Every level QP of the cascade has the form (docs/numerics.md)
+
+    min ½‖E v − f‖²   s.t.   lo ≤ M v ≤ up                                   (LSI)
+
+with unit rows ``M``. This module gives three exact tools on it, all in *factored* form (``E``
+itself, never ``EᵀE``, whose condition number is the square of ``E``'s):
+
+* :func:`certify` — the KKT optimality certificate: ``v`` is feasible and the gradient
+  ``Eᵀ(Ev − f)`` is a sign-correct combination of the active rows (non-negative least squares,
+  so a degenerate vertex passes as soon as one valid multiplier exists). For a convex problem
+  this is a proof of optimality.
+* :func:`polish` — from an approximate answer (a backend's), guess the active set, solve the
+  equality-constrained least squares exactly and certify it.
+* :func:`solve` — a primal active-set method from a feasible start (Nocedal & Wright,
+  Algorithm 16.3, with Bland's rule against cycling). A least-squares objective is bounded
+  below, so each working-set subproblem has a minimiser and the method ends at a certified
+  optimum in finitely many steps.
+
+Least-squares subproblems use Householder QR with rows sorted by decreasing norm and column
+pivoting, which is row-wise backward stable: a row of norm 1e-6 next to one of norm 1e6 keeps
+its own relative accuracy (plain SVD would blur it by ``eps·‖E‖``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import nnls
+
+from .numerics import CascadeNumerics
+
+
+@dataclass
+class LsiProblem:
+    """``min ½‖E v − f‖²  s.t.  lo ≤ M v ≤ up`` (``M`` with unit rows, ``±inf`` for no side).
+
+    ``offset`` is the size of the point the problem is posed around (the cascade's ``‖ẏ‖``):
+    its bounds are differences ``bound − a·ẏ`` and carry that much round-off.
+    """
+
+    E: np.ndarray
+    f: np.ndarray
+    M: np.ndarray
+    lo: np.ndarray
+    up: np.ndarray
+    offset: float = 0.0
+
+    def objective(self, v: np.ndarray) -> float:
+        r = self.E @ v - self.f
+        return 0.5 * float(r @ r)
+
+    def gradient(self, v: np.ndarray) -> np.ndarray:
+        return self.E.T @ (self.E @ v - self.f)
+
+    def gradient_scale(self, v: np.ndarray) -> float:
+        """Size of the terms that make up the gradient: its round-off is eps times this."""
+        return float(np.linalg.norm(self.E.T @ (self.E @ v)) + np.linalg.norm(self.E.T @ self.f))
+
+    def row_scale(self, v: np.ndarray) -> float:
+        """The magnitude a unit row's violation is judged against: ``‖v‖ + offset``, the scale
+        of the round-off in ``M v`` and in the bounds. Bounds themselves do not enter: a "free"
+        bound of 1e12 must not loosen the test of the rows near it."""
+        return float(np.linalg.norm(v)) + self.offset + 1e-300
+
+    def violation(self, v: np.ndarray) -> np.ndarray:
+        y = self.M @ v
+        return np.maximum(self.lo - y, 0.0) + np.maximum(y - self.up, 0.0)
+
+    def feasible(self, v: np.ndarray, tol: float) -> bool:
+        return bool(np.all(self.violation(v) <= tol * self.row_scale(v)))
+
+
+def graded_lstsq(A: np.ndarray, b: np.ndarray, rcond: float) -> np.ndarray:
+    """A minimiser of ``‖A u − b‖`` that is row-wise stable for rows of very different norms.
+
+    Rows are sorted by decreasing norm and factored by Householder QR with column pivoting; the
+    pivoted diagonal of ``R`` is cut at ``rcond · |R₀₀|`` (a basic solution, zero along
+    directions that no row sees).
+    """
+    m, n = A.shape
+    if m == 0 or n == 0:
+        return np.zeros(n)
+    order = np.argsort(-row_norms(A), kind="stable")
+    Q, R, perm = scipy.linalg.qr(A[order], mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    k = int((d > rcond * d[0]).sum()) if d.size and d[0] > 0 else 0
+    u = np.zeros(n)
+    if k:
+        u[perm[:k]] = scipy.linalg.solve_triangular(R[:k, :k], Q[:, :k].T @ b[order])
+    return u
+
+
+def row_norms(A: np.ndarray) -> np.ndarray:
+    """Row norms without overflow or underflow (rows scaled by their largest entry first)."""
+    if A.size == 0:
+        return np.zeros(A.shape[0])
+    peak = np.abs(A).max(axis=1)
+    safe = np.where(peak > 0, peak, 1.0)
+    return peak * np.linalg.norm(A / safe[:, None], axis=1)
+
+
+def null_basis(M: np.ndarray, n: int, rank_tol: float) -> np.ndarray:
+    """Orthonormal basis of ``{p : M p = 0}`` (rows of ``M`` of comparable norm)."""
+    if M.shape[0] == 0:
+        return np.eye(n)
+    _, s, Vt = np.linalg.svd(M, full_matrices=True)
+    rank = int((s > rank_tol * s[0]).sum()) if s.size and s[0] > 0 else 0
+    return Vt[rank:].T
+
+
+def active_rows(p: LsiProblem, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rows within ``tol`` (relative) of their lower / upper bound at ``v``."""
+    y = p.M @ v
+    scale = tol * p.row_scale(v)
+    with np.errstate(invalid="ignore"):  # inf − inf on absent sides: never active
+        at_lo = np.isfinite(p.lo) & (np.abs(y - p.lo) <= scale)
+        at_up = np.isfinite(p.up) & (np.abs(y - p.up) <= scale)
+    return at_lo, at_up
+
+
+def certify(p: LsiProblem, v: np.ndarray, num: CascadeNumerics, active_tol: float) -> bool:
+    """KKT certificate of ``v``: feasible, and ``∇ = Σ λ_i m_i`` with ``λ ≥ 0`` on rows at their
+    lower bound and ``λ ≤ 0`` on rows at their upper bound (any sign when both)."""
+    if not np.all(np.isfinite(v)) or not p.feasible(v, num.feasibility_tol):
+        return False
+    at_lo, at_up = active_rows(p, v, active_tol)
+    g = p.gradient(v)
+    cols = [p.M[at_lo].T, -p.M[at_up].T]
+    B = np.hstack(cols)
+    if B.shape[1] == 0:
+        residual = float(np.linalg.norm(g))
+    else:
+        residual = float(nnls(B, g, maxiter=50 * B.shape[1] + 100)[1])
+    return residual <= num.stationarity_tol * p.gradient_scale(v) + 1e-300
+
+
+def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num):
+    """Minimiser of the objective on ``{M_W u = beta}`` closest to the start ``v``."""
+    n = v.size
+    if W.size:
+        MW = p.M[W]
+        v = v + np.linalg.lstsq(MW, beta - MW @ v, rcond=None)[0]
+        Y = null_basis(MW, n, num.rank_tol)
+    else:
+        Y = np.eye(n)
+    if Y.shape[1] == 0:
+        return v
+    u = graded_lstsq(p.E @ Y, p.f - p.E @ v, num.lstsq_rcond)
+    return v + Y @ u
+
+
+def polish(p: LsiProblem, v: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarray, bool]:
+    """Exact answer on the active set an approximate ``v`` reveals (as OSQP's polishing).
+
+    Each guess of ``num.polish_active_tols`` in turn; returns the first certified point, else
+    the best feasible one (``v`` itself when nothing improves on it) and ``False``.
+    """
+    raw_ok = p.feasible(v, num.feasibility_tol)
+    best, best_value = (v, p.objective(v)) if raw_ok else (None, np.inf)
+    for tol in num.polish_active_tols:
+        at_lo, at_up = active_rows(p, v, tol)
+        W = np.flatnonzero(at_lo | at_up)
+        beta = np.where(at_lo, p.lo, p.up)[W]
+        cand = _solve_on(p, W, beta, v, num)
+        if not p.feasible(cand, num.feasibility_tol):
+            continue
+        if certify(p, cand, num, num.active_tol):
+            return cand, True
+        if p.objective(cand) < best_value:
+            best, best_value = cand, p.objective(cand)
+    if raw_ok and certify(p, v, num, num.active_tol):
+        return v, True
+    return (v if best is None else best), False
+
+
+def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarray, bool]:
+    """Primal active-set method from a feasible ``v0``; returns ``(v, certified)``.
+
+    The working set holds linearly independent active rows with the side they are held at.
+    Each step goes to the minimiser on the working set (least squares: it always exists), cut
+    by the first blocking row (smallest index on ties: Bland's rule); at a working-set minimiser
+    a row whose multiplier has the wrong sign is released (again the smallest index).
+    """
+    v = v0.copy()
+    n = v.size
+    side: dict[int, float] = {}  # working row -> the bound it is held at
+    at_lo, at_up = active_rows(p, v, num.feasibility_tol)
+    for i in np.flatnonzero(at_lo | at_up):
+        trial = [*side, int(i)]
+        if np.linalg.matrix_rank(p.M[trial], tol=num.rank_tol) == len(trial):
+            side[int(i)] = p.lo[i] if at_lo[i] else p.up[i]
+    budget = num.max_active_set_iterations * (n + p.M.shape[0] + 1)
+    for _ in range(budget):
+        W = np.array(sorted(side), dtype=int)
+        target = _solve_on(p, W, np.array([side[i] for i in W]), v, num)
+        step = target - v
+        if np.linalg.norm(p.E @ step) <= num.lstsq_rcond * (
+            np.linalg.norm(p.f) + np.linalg.norm(p.E @ v)
+        ) and np.linalg.norm(step) <= num.lstsq_rcond * (1.0 + np.linalg.norm(v)):
+            wrong = _wrong_sign_row(p, v, W, side, num)
+            if wrong is None:
+                break
+            del side[wrong]
+            continue
+        alpha, blocking = _ratio_test(p, v, step, W, num)
+        v = v + alpha * step
+        if blocking is not None:
+            row = p.M[blocking]
+            side[blocking] = p.up[blocking] if row @ step > 0 else p.lo[blocking]
+    return v, certify(p, v, num, num.active_tol)
+
+
+def _wrong_sign_row(p: LsiProblem, v, W, side, num) -> int | None:
+    """Smallest working row whose multiplier has the wrong sign, or None."""
+    if W.size == 0:
+        return None
+    g = p.gradient(v)
+    lam = np.linalg.lstsq(p.M[W].T, g, rcond=None)[0]  # ∇ = Σ λ_i m_i
+    tol = num.stationarity_tol * (p.gradient_scale(v) + 1e-300)
+    for i, l_i in zip(W, lam, strict=True):
+        if p.lo[i] == p.up[i]:
+            continue  # an equality row: any sign
+        held_low = side[i] == p.lo[i]
+        if (held_low and l_i < -tol) or (not held_low and l_i > tol):
+            return int(i)
+    return None
+
+
+def _ratio_test(p: LsiProblem, v, step, W, num) -> tuple[float, int | None]:
+    """Largest ``α ≤ 1`` keeping ``v + α step`` feasible, and the row that blocks it."""
+    y, dy = p.M @ v, p.M @ step
+    free = np.ones(p.M.shape[0], dtype=bool)
+    free[W] = False
+    moving = free & (np.abs(dy) > num.lstsq_rcond * np.linalg.norm(step))
+    alpha, blocking = 1.0, None
+    with np.errstate(invalid="ignore", divide="ignore"):
+        room = np.where(dy > 0, p.up - y, p.lo - y) / dy
+    for i in np.flatnonzero(moving & np.isfinite(room)):
+        a = max(float(room[i]), 0.0)
+        if a < alpha:
+            alpha, blocking = a, int(i)
+    return alpha, blocking

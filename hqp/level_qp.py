@@ -1,0 +1,115 @@
+"""One level QP of the cascade, posed in the level's own well-conditioned basis, solved exactly.
+
+The cascade (docs/cascade.md, docs/numerics.md) hands each level that its closed form cannot
+settle to :func:`solve_level_qp` as an :class:`~hqp.active_set.LsiProblem`
+
+    min ½‖E v − f‖²   s.t.   lo ≤ M v ≤ up,      v = (z, s),
+
+with ``z`` the step in an orthonormal basis of the directions the level can see and ``s`` the
+level's inequality slacks, each divided by its row's norm so that every constraint row has
+unit norm. The chain below always returns a feasible point and says how it got there:
+
+1. the configured backend (with its regularisation and proximal refinements), then
+   :func:`hqp.active_set.polish` on its answer — the normal path when it is certified;
+2. otherwise hqp's own active-set solver from the best feasible point so far (the reason is
+   recorded as a *fallback*);
+3. otherwise every other installed preferred backend, polished;
+4. otherwise the best feasible point found, recorded as uncertified. ``v = (0, s₀)`` (no move)
+   is always feasible, so this never raises.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import active_set
+from .active_set import LsiProblem
+from .backends import PREFERRED_BACKENDS, available_backends, solve_dense_qp
+from .errors import BackendError
+from .numerics import CascadeNumerics
+
+
+@dataclass
+class LevelAnswer:
+    """A level QP's answer: the point, whether it is certified, and how it was obtained."""
+
+    v: np.ndarray
+    certified: bool
+    qp_calls: int
+    fallback: str | None = None
+
+
+def backend_attempt(p: LsiProblem, v0: np.ndarray, solver, backend: str, level: int):
+    """One backend solve (regularised, with proximal refinements), polished; ``(v, ok, calls)``.
+
+    Raises :class:`BackendError` when the backend fails; the caller decides what to do.
+    """
+    num: CascadeNumerics = solver.numerics
+    P = p.E.T @ p.E
+    q = -p.E.T @ p.f
+    eps_rel, refinements = solver.numerics_for(backend)
+    # ε relative to the Hessian's scale: an absolute 1e-12 is below the round-off of PᵀP for
+    # rows of norm 1e3 and quadprog then calls P "not positive definite".
+    eps = eps_rel * max(1.0, float(np.abs(np.diag(P)).max()) if P.size else 1.0)
+    P_reg = P + eps * np.eye(P.shape[0])
+    settings = solver.settings if backend == solver.backend else solver.settings_for(backend)
+    v = np.zeros_like(v0)
+    calls = 0
+    for _ in range(1 + (refinements if eps > 0 else 0)):
+        v = solve_dense_qp(P_reg, q - eps * v, p.M, p.lo, p.up, backend, settings, level)
+        calls += 1
+    v, ok = active_set.polish(p, v, num)
+    return v, ok, calls
+
+
+def solve_level_qp(p: LsiProblem, v0: np.ndarray, solver, level: int) -> LevelAnswer:
+    """The fallback chain of the module docstring; ``v0`` must be feasible."""
+    num: CascadeNumerics = solver.numerics
+    best, best_value = v0, p.objective(v0)
+    calls = 0
+    reasons: list[str] = []
+
+    def keep(v):
+        nonlocal best, best_value
+        if p.feasible(v, num.feasibility_tol) and p.objective(v) <= best_value:
+            best, best_value = v, p.objective(v)
+
+    try:
+        v, ok, n_calls = backend_attempt(p, v0, solver, solver.backend, level)
+        calls += n_calls
+        if ok:
+            return LevelAnswer(v, True, calls)
+        keep(v)
+        reasons.append(f"{solver.backend} answer not certified optimal")
+    except BackendError as exc:
+        calls += 1
+        reasons.append(f"{solver.backend} failed ({_short(exc)})")
+    v, ok = active_set.solve(p, best, num)
+    if ok:
+        return LevelAnswer(v, True, calls, "; ".join([*reasons, "solved by hqp active set"]))
+    keep(v)
+    reasons.append("hqp active set not certified")
+    for other in _other_backends(solver.backend):
+        try:
+            v, ok, n_calls = backend_attempt(p, best, solver, other, level)
+        except BackendError:
+            calls += 1
+            continue
+        calls += n_calls
+        if ok:
+            return LevelAnswer(v, True, calls, "; ".join([*reasons, f"solved by {other}"]))
+        keep(v)
+    reasons.append("no certified answer: best feasible point kept")
+    return LevelAnswer(best, False, calls, "; ".join(reasons))
+
+
+def _other_backends(current: str) -> list[str]:
+    installed = available_backends()
+    return [b for b in PREFERRED_BACKENDS if b in installed and b != current]
+
+
+def _short(exc: Exception) -> str:
+    text = str(exc)
+    return text if len(text) <= 120 else text[:117] + "..."

@@ -1,0 +1,77 @@
+"""Every tolerance of the cascaded QP in one frozen settings object (docs/numerics.md).
+
+``CascadeQP(backend, numerics=CascadeNumerics(...))`` sets them per solver. All tolerances are
+*relative*: a test on a row compares against the row's own scale (its norm times ‖ẏ‖ plus its
+bound), and a rank decision compares singular values of row-normalised matrices, so that
+multiplying a task's rows and bounds by 10⁶ changes no decision.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from .errors import ConfigurationError
+
+
+@dataclass(frozen=True)
+class CascadeNumerics:
+    """Tolerances of the cascade (docs/numerics.md explains each one and why it has its value).
+
+    Attributes:
+        rank_tol: a singular value of a row-normalised matrix below ``rank_tol · σ_max`` is
+            treated as zero (that direction is dropped, and the level says so in
+            ``Solution.dropped``).
+        roundoff_tol: singular values below ``roundoff_tol · σ_max`` are round-off of an exact
+            zero; only those between ``roundoff_tol`` and ``rank_tol`` count as *dropped*.
+        active_tol: an inequality row whose slack exceeds ``active_tol`` times its scale is
+            pinned as an equality for lower levels; below that it stays an inequality.
+        feasibility_tol: relative violation of a row accepted as feasible (closed-form test,
+            certificates).
+        parallel_tol: locked rows whose unit directions agree to ``|cos| ≥ 1 − parallel_tol``
+            are merged into one row before a backend sees them.
+        stationarity_tol: relative KKT stationarity residual that certifies a level optimum.
+        polish_active_tols: distances to a bound (relative) under which a backend's answer is
+            taken to reveal an active row; tried in turn until the guess is certified.
+        lstsq_rcond: pivots of a least-squares QR below ``lstsq_rcond · |R₀₀|`` are round-off
+            (rows of norm 1e-6 next to rows of norm 1e6 stay well above it).
+        max_active_set_iterations: iteration cap of hqp's own active-set solver (per variable
+            and row; it is finite with Bland's rule, the cap only guards against round-off).
+    """
+
+    rank_tol: float = 1e-9
+    roundoff_tol: float = 1e-13
+    active_tol: float = 1e-9
+    feasibility_tol: float = 1e-12
+    parallel_tol: float = 1e-12
+    stationarity_tol: float = 1e-9
+    polish_active_tols: tuple[float, ...] = (1e-9, 1e-7, 1e-5, 1e-3)
+    lstsq_rcond: float = 1e-14
+    max_active_set_iterations: int = 20
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            values = value if isinstance(value, tuple) else (value,)
+            if not values or not all(_positive_number(v) for v in values):
+                raise ConfigurationError(
+                    f"CascadeNumerics.{f.name} must be a finite number > 0 "
+                    f"(or a non-empty tuple of them), got {value!r}"
+                )
+        if self.roundoff_tol > self.rank_tol:
+            raise ConfigurationError(
+                f"CascadeNumerics.roundoff_tol ({self.roundoff_tol:g}) must not exceed "
+                f"rank_tol ({self.rank_tol:g})"
+            )
+        if not isinstance(self.max_active_set_iterations, int):
+            raise ConfigurationError("CascadeNumerics.max_active_set_iterations must be an int")
+
+
+def _positive_number(v) -> bool:
+    return (
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+    )
+
+
+#: The defaults every solver uses unless told otherwise.
+DEFAULT_NUMERICS = CascadeNumerics()

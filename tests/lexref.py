@@ -1,0 +1,205 @@
+"""An independent strict lexicographic solver, certified level by level (no import of hqp).
+
+Written from the definition (docs/cascade.md): level ``k`` minimises ``‖w_k‖²`` over
+``(x, w)`` with ``l_k ≤ A_k x − w ≤ u_k`` (``w = A_k x − b`` on equality rows), every higher
+level locked at its optimal slack, and a final level minimises ``‖x‖²``. Unlike hqp it works in
+the *full* space ``(x, ŵ)`` of each level (no nullspace basis carried between levels): locked
+rows are explicit constraints ``E x = e`` / ``g_lo ≤ G x ≤ g_hi``.
+
+Each level QP is solved by a textbook primal active-set method (Nocedal & Wright, Alg. 16.3)
+from the feasible point ``(x_prev, ŵ(x_prev))``: subproblems on the working set are solved by
+SVD null spaces and LAPACK's complete orthogonal factorisation (``gelsy``) on rows sorted by
+decreasing norm. Rows are scaled to unit norm (``ŵ = w / ‖a‖``, weights ``‖a‖²`` in the
+objective). The answer of every level is then *certified* by :func:`level_certificate`:
+primal feasibility and KKT stationarity with sign-correct multipliers (NNLS). A case whose
+reference does not certify itself is not used to judge hqp (it is counted separately).
+
+A level is ``(A, lower, upper)``; ``lower == upper`` marks an equality row.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import nnls
+
+RANK_RTOL = 1e-9  #: singular values below this times the largest (unit rows) are zero
+FEAS_RTOL = 1e-11  #: violation of a unit row accepted, relative to ‖x‖ (+ 1e-14)
+STAT_RTOL = 1e-8  #: KKT stationarity residual accepted, relative to the gradient's terms
+ACTIVE_RTOL = 1e-9  #: a row this close (relative) to a bound counts as active
+MAX_ITER_PER_ROW = 30
+
+
+@dataclass
+class LexRef:
+    x: np.ndarray
+    residuals: list[float]
+    certified: bool
+    worst_certificate: float = 0.0
+    info: dict = field(default_factory=dict)
+
+
+def _norms(A):
+    peak = np.abs(A).max(axis=1) if A.size else np.zeros(A.shape[0])
+    safe = np.where(peak > 0, peak, 1.0)
+    return peak * np.linalg.norm(A / safe[:, None], axis=1) if A.size else peak
+
+
+def _null(K, n):
+    if K.shape[0] == 0:
+        return np.eye(n)
+    _, s, Vt = np.linalg.svd(K)
+    r = int((s > RANK_RTOL * s[0]).sum()) if s.size and s[0] > 0 else 0
+    return Vt[r:].T
+
+
+def _lsq(B, c):
+    """min ‖B u − c‖, min-norm, rows sorted by decreasing norm (gelsy: pivoted QR)."""
+    if B.shape[1] == 0 or B.shape[0] == 0:
+        return np.zeros(B.shape[1])
+    order = np.argsort(-_norms(B), kind="stable")
+    return scipy.linalg.lstsq(B[order], c[order], cond=1e-14, lapack_driver="gelsy")[0]
+
+
+class _QP:
+    """min ½‖D (S v) − D t‖²... in general form: min ½‖F v − h‖² s.t. lo ≤ K v ≤ hi (unit K)."""
+
+    def __init__(self, F, h, K, lo, hi):
+        self.F, self.h, self.K, self.lo, self.hi = F, h, K, lo, hi
+
+    def obj(self, v):
+        r = self.F @ v - self.h
+        return 0.5 * float(r @ r)
+
+    def grad(self, v):
+        return self.F.T @ (self.F @ v - self.h)
+
+
+def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
+    n = v.size
+    y = qp.K @ v
+    tol = FEAS_RTOL * (np.linalg.norm(v) + 1e-14)
+    work: dict[int, float] = {}
+    for i in range(qp.K.shape[0]):
+        for b in (qp.lo[i], qp.hi[i]):
+            if np.isfinite(b) and abs(y[i] - b) <= tol and i not in work:
+                rows = [*work, i]
+                if np.linalg.matrix_rank(qp.K[rows], tol=RANK_RTOL) == len(rows):
+                    work[i] = b
+    for _ in range(MAX_ITER_PER_ROW * (n + qp.K.shape[0] + 1)):
+        W = sorted(work)
+        KW = qp.K[W]
+        beta = np.array([work[i] for i in W])
+        vp = v + (np.linalg.lstsq(KW, beta - KW @ v, rcond=None)[0] if W else 0.0)
+        N = _null(KW, n)
+        target = vp + N @ _lsq(qp.F @ N, qp.h - qp.F @ vp)
+        p = target - v
+        if np.linalg.norm(p) <= 1e-14 * (1 + np.linalg.norm(v)):
+            g = qp.grad(v)
+            lam = np.linalg.lstsq(KW.T, g, rcond=None)[0] if W else np.zeros(0)
+            scale = STAT_RTOL * (np.linalg.norm(qp.F.T @ (qp.F @ v)) + np.linalg.norm(qp.F.T @ qp.h))
+            bad = [
+                i
+                for i, li in zip(W, lam, strict=True)
+                if qp.lo[i] != qp.hi[i]
+                and ((work[i] == qp.lo[i] and li < -scale) or (work[i] == qp.hi[i] and li > scale))
+            ]
+            if not bad:
+                return v
+            del work[bad[0]]
+            continue
+        Kp, y = qp.K @ p, qp.K @ v
+        alpha, block = 1.0, None
+        for i in range(qp.K.shape[0]):
+            if i in work or abs(Kp[i]) <= 1e-14 * np.linalg.norm(p):
+                continue
+            b = qp.hi[i] if Kp[i] > 0 else qp.lo[i]
+            if np.isfinite(b):
+                a = max((b - y[i]) / Kp[i], 0.0)
+                if a < alpha:
+                    alpha, block = a, i
+        v = v + alpha * p
+        if block is not None:
+            work[block] = qp.hi[block] if Kp[block] > 0 else qp.lo[block]
+    return v
+
+
+def level_certificate(qp: _QP, v: np.ndarray) -> float:
+    """0 when v is feasible and KKT-stationary; else the relative defect (larger is worse)."""
+    y = qp.K @ v
+    scale = np.linalg.norm(v) + 1e-14
+    viol = np.maximum(qp.lo - y, 0) + np.maximum(y - qp.hi, 0)
+    feas = float(viol.max() / scale) if viol.size else 0.0
+    tol = ACTIVE_RTOL * scale
+    with np.errstate(invalid="ignore"):
+        at_lo = np.isfinite(qp.lo) & (np.abs(y - qp.lo) <= tol)
+        at_hi = np.isfinite(qp.hi) & (np.abs(y - qp.hi) <= tol)
+    B = np.hstack([qp.K[at_lo].T, -qp.K[at_hi].T])
+    g = qp.grad(v)
+    res = float(nnls(B, g, maxiter=100 * B.shape[1] + 100)[1]) if B.shape[1] else float(np.linalg.norm(g))
+    # the gradient's own terms, plus the round-off of F v itself (~1e-14 ‖F‖‖v‖, n·eps)
+    f_norm = np.linalg.norm(qp.F, 2) if qp.F.size else 0.0
+    gscale = (
+        np.linalg.norm(qp.F.T @ (qp.F @ v))
+        + np.linalg.norm(qp.F.T @ qp.h)
+        + 1e-6 * f_norm**2 * np.linalg.norm(v)
+        + 1e-300
+    )
+    return max(feas / FEAS_RTOL, res / gscale / STAT_RTOL)
+
+
+def solve(levels) -> LexRef:
+    """The lexicographic optimum of ``levels`` with a per-level certificate."""
+    n = np.atleast_2d(levels[0][0]).shape[1] if levels else 0
+    x = np.zeros(n)
+    E, e = np.zeros((0, n)), np.zeros(0)
+    G, glo, ghi = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+    residuals, worst = [], 0.0
+    for A, lo, hi in levels:
+        A = np.atleast_2d(np.asarray(A, float)).reshape(-1, n)
+        nr = _norms(A)
+        use = (nr > 0) & ((lo == hi) | np.isfinite(lo) | np.isfinite(hi))
+        Ah, d = A[use] / nr[use, None], nr[use]
+        l, h = lo[use] / nr[use], hi[use] / nr[use]
+        m = Ah.shape[0]
+        # variables v = (x, ŵ); objective Σ d² ŵ²; constraints: locks and l ≤ Âx − ŵ ≤ h
+        F = np.hstack([np.zeros((m, n)), np.diag(d)])
+        rows = [np.hstack([E, np.zeros((E.shape[0], m))]), np.hstack([G, np.zeros((G.shape[0], m))])]
+        lvl = np.hstack([Ah, -np.eye(m)])
+        lvl_n = _norms(lvl) if m else np.zeros(0)
+        K = np.vstack([*rows, lvl / lvl_n[:, None] if m else lvl])
+        klo = np.concatenate([e, glo, l / lvl_n if m else l])
+        khi = np.concatenate([e, ghi, h / lvl_n if m else h])
+        qp = _QP(F, np.zeros(m), K, klo, khi)
+        y = Ah @ x
+        v0 = np.concatenate([x, y - np.clip(y, l, h)])
+        v = _active_set(qp, v0) if m else v0
+        worst = max(worst, level_certificate(qp, v) if m else 0.0)
+        x, w_hat = v[:n], v[n:]
+        full_w = np.zeros(A.shape[0])
+        yA = A @ x
+        full_w = yA - np.clip(yA, lo, hi)
+        residuals.append(float(full_w @ full_w))
+        # lock: rows with slack (relative) pinned at their value; the others stay inequalities
+        scale = ACTIVE_RTOL * (np.linalg.norm(x) + 1e-14)
+        yh = Ah @ x
+        wh = yh - np.clip(yh, l, h)
+        pin = (l == h) | (np.abs(wh) > scale)
+        E, e = np.vstack([E, Ah[pin]]), np.concatenate([e, yh[pin]])
+        keep = ~pin
+        G = np.vstack([G, Ah[keep]])
+        glo = np.concatenate([glo, np.minimum(l[keep], yh[keep])])
+        ghi = np.concatenate([ghi, np.maximum(h[keep], yh[keep])])
+    # final level: min ½‖x‖² over the locks
+    K = np.vstack([E, G])
+    qp = _QP(np.eye(n), np.zeros(n), K, np.concatenate([e, glo]), np.concatenate([e, ghi]))
+    x = _active_set(qp, x)
+    worst = max(worst, level_certificate(qp, x))
+    final = [float(np.sum((A @ x - np.clip(A @ x, lo, hi)) ** 2)) for A, lo, hi in levels]
+    # the final level may only move x within the locks: the level optima must not change
+    drift = max(
+        (abs(a - b) / (1e-10 + abs(b)) for a, b in zip(final, residuals, strict=True)), default=0.0
+    )
+    return LexRef(x, final, certified=worst <= 1.0 and drift <= 1e-6, worst_certificate=worst)
