@@ -57,8 +57,12 @@ class LsiProblem:
         return self.E.T @ (self.E @ v - self.f)
 
     def gradient_scale(self, v: np.ndarray) -> float:
-        """Size of the terms that make up the gradient: its round-off is eps times this."""
-        return float(np.linalg.norm(self.E.T @ (self.E @ v)) + np.linalg.norm(self.E.T @ self.f))
+        """Size of the terms that make up the gradient, ``‖E‖(‖E‖(‖v‖ + offset) + ‖f‖)``: its
+        round-off is eps times this (also when the objective is zero and the gradient is
+        nothing but round-off)."""
+        e = float(np.linalg.norm(self.E))
+        v_size = float(np.linalg.norm(v)) + self.offset
+        return e * (e * v_size + float(np.linalg.norm(self.f))) + 1e-300
 
     def row_scale(self, v: np.ndarray) -> float:
         """The magnitude a unit row's violation is judged against: ``‖v‖ + offset``, the scale
@@ -74,12 +78,13 @@ class LsiProblem:
         return bool(np.all(self.violation(v) <= tol * self.row_scale(v)))
 
 
-def graded_lstsq(A: np.ndarray, b: np.ndarray, rcond: float) -> np.ndarray:
+def graded_lstsq(A: np.ndarray, b: np.ndarray, rcond: float, scale: float | None = None):
     """A minimiser of ``‖A u − b‖`` that is row-wise stable for rows of very different norms.
 
     Rows are sorted by decreasing norm and factored by Householder QR with column pivoting; the
-    pivoted diagonal of ``R`` is cut at ``rcond · |R₀₀|`` (a basic solution, zero along
-    directions that no row sees).
+    pivoted diagonal of ``R`` is cut at ``rcond · scale`` (default ``|R₀₀|``; pass the norm of
+    the matrix ``A`` was projected from, or round-off of a flat direction counts as a pivot).
+    The answer is a basic solution: zero along directions that no row sees.
     """
     m, n = A.shape
     if m == 0 or n == 0:
@@ -87,7 +92,8 @@ def graded_lstsq(A: np.ndarray, b: np.ndarray, rcond: float) -> np.ndarray:
     order = np.argsort(-row_norms(A), kind="stable")
     Q, R, perm = scipy.linalg.qr(A[order], mode="economic", pivoting=True)
     d = np.abs(np.diag(R))
-    k = int((d > rcond * d[0]).sum()) if d.size and d[0] > 0 else 0
+    ref = (d[0] if d.size else 0.0) if scale is None else scale
+    k = int((d > rcond * ref).sum()) if ref > 0 else 0
     u = np.zeros(n)
     if k:
         u[perm[:k]] = scipy.linalg.solve_triangular(R[:k, :k], Q[:, :k].T @ b[order])
@@ -135,7 +141,7 @@ def certify(p: LsiProblem, v: np.ndarray, num: CascadeNumerics, active_tol: floa
         residual = float(np.linalg.norm(g))
     else:
         residual = float(nnls(B, g, maxiter=50 * B.shape[1] + 100)[1])
-    return residual <= num.stationarity_tol * p.gradient_scale(v) + 1e-300
+    return residual <= num.stationarity_tol * p.gradient_scale(v)
 
 
 def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num):
@@ -149,7 +155,7 @@ def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num
         Y = np.eye(n)
     if Y.shape[1] == 0:
         return v
-    u = graded_lstsq(p.E @ Y, p.f - p.E @ v, num.lstsq_rcond)
+    u = graded_lstsq(p.E @ Y, p.f - p.E @ v, num.lstsq_rcond, float(np.linalg.norm(p.E)))
     return v + Y @ u
 
 

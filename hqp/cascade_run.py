@@ -85,11 +85,17 @@ class _Run:
         return self.x + self.Z @ step, Vt[rank:].T
 
     def _rank(self, k: int, s: np.ndarray) -> int:
-        """Numerical rank of a unit-row matrix; counts directions dropped below ``rank_tol``."""
-        if s.size == 0 or s[0] == 0:
+        """Numerical rank of unit rows projected on ``Z``; counts directions dropped.
+
+        The reference is the unprojected rows' scale (1: they are unit rows), not the largest
+        projected singular value: rows that lie in the locked span project to round-off, and
+        those singular values must count as zero however they compare with each other.
+        """
+        if s.size == 0:
             return 0
-        rank = int((s > self.num.rank_tol * s[0]).sum())
-        dropped = int(((s <= self.num.rank_tol * s[0]) & (s > self.num.roundoff_tol * s[0])).sum())
+        ref = max(1.0, float(s[0]))
+        rank = int((s > self.num.rank_tol * ref).sum())
+        dropped = int(((s <= self.num.rank_tol * ref) & (s > self.num.roundoff_tol * ref)).sum())
         if dropped:
             self.dropped[k - 1] = self.dropped.get(k - 1, 0) + dropped
         return rank
@@ -148,7 +154,7 @@ class _Run:
             return self.Z[:, :0]
         R = R / row_norms(R)[:, None]
         _, s, Vt = np.linalg.svd(R, full_matrices=False)
-        rank = int((s > self.num.rank_tol * s[0]).sum())
+        rank = int((s > self.num.rank_tol * max(1.0, s[0])).sum())
         return self.Z @ Vt[:rank].T
 
     def _locked_rows(self, Zr: np.ndarray, width: int):

@@ -8,8 +8,7 @@ rows are explicit constraints ``E x = e`` / ``g_lo ≤ G x ≤ g_hi``.
 
 Each level QP is solved by a textbook primal active-set method (Nocedal & Wright, Alg. 16.3)
 from the feasible point ``(x_prev, ŵ(x_prev))``: subproblems on the working set are solved by
-SVD null spaces and LAPACK's complete orthogonal factorisation (``gelsy``) on rows sorted by
-decreasing norm. Rows are scaled to unit norm (``ŵ = w / ‖a‖``, weights ``‖a‖²`` in the
+SVD null spaces and QR with column pivoting on rows sorted by decreasing norm. Rows are scaled to unit norm (``ŵ = w / ‖a‖``, weights ``‖a‖²`` in the
 objective). The answer of every level is then *certified* by :func:`level_certificate`:
 primal feasibility and KKT stationarity with sign-correct multipliers (NNLS). A case whose
 reference does not certify itself is not used to judge hqp (it is counted separately).
@@ -55,12 +54,19 @@ def _null(K, n):
     return Vt[r:].T
 
 
-def _lsq(B, c):
-    """min ‖B u − c‖, min-norm, rows sorted by decreasing norm (gelsy: pivoted QR)."""
+def _lsq(B, c, scale):
+    """A minimiser of ‖B u − c‖: rows sorted by decreasing norm, QR with column pivoting,
+    pivots below 1e-14 · ``scale`` (the norm of the whole objective matrix) are zero."""
     if B.shape[1] == 0 or B.shape[0] == 0:
         return np.zeros(B.shape[1])
     order = np.argsort(-_norms(B), kind="stable")
-    return scipy.linalg.lstsq(B[order], c[order], cond=1e-14, lapack_driver="gelsy")[0]
+    Q, R, perm = scipy.linalg.qr(B[order], mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    k = int((d > 1e-14 * scale).sum())
+    u = np.zeros(B.shape[1])
+    if k:
+        u[perm[:k]] = scipy.linalg.solve_triangular(R[:k, :k], Q[:, :k].T @ c[order])
+    return u
 
 
 class _QP:
@@ -82,6 +88,7 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
     y = qp.K @ v
     tol = FEAS_RTOL * (np.linalg.norm(v) + 1e-14)
     work: dict[int, float] = {}
+    f_scale = float(np.linalg.norm(qp.F)) + 1e-300
     for i in range(qp.K.shape[0]):
         for b in (qp.lo[i], qp.hi[i]):
             if np.isfinite(b) and abs(y[i] - b) <= tol and i not in work:
@@ -94,7 +101,7 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
         beta = np.array([work[i] for i in W])
         vp = v + (np.linalg.lstsq(KW, beta - KW @ v, rcond=None)[0] if W else 0.0)
         N = _null(KW, n)
-        target = vp + N @ _lsq(qp.F @ N, qp.h - qp.F @ vp)
+        target = vp + N @ _lsq(qp.F @ N, qp.h - qp.F @ vp, f_scale)
         p = target - v
         if np.linalg.norm(p) <= 1e-14 * (1 + np.linalg.norm(v)):
             g = qp.grad(v)
