@@ -57,12 +57,16 @@ class LsiProblem:
         return self.E.T @ (self.E @ v - self.f)
 
     def gradient_scale(self, v: np.ndarray) -> float:
-        """Size of the terms that make up the gradient, ``‖E‖(‖E‖(‖v‖ + offset) + ‖f‖)``: its
-        round-off is eps times this (also when the objective is zero and the gradient is
-        nothing but round-off)."""
+        """Size of the terms that make up the gradient, ``‖E‖(‖E‖‖v‖ + ‖f‖)``."""
         e = float(np.linalg.norm(self.E))
-        v_size = float(np.linalg.norm(v)) + self.offset
-        return e * (e * v_size + float(np.linalg.norm(self.f))) + 1e-300
+        return e * (e * float(np.linalg.norm(v)) + float(np.linalg.norm(self.f)))
+
+    def gradient_roundoff(self) -> float:
+        """Round-off the data carry into the gradient, ``‖E‖²·offset`` (times eps): ``f`` is a
+        residual computed at a point of size ``offset``; it matters when the objective is 0
+        and the gradient is nothing but round-off."""
+        e = float(np.linalg.norm(self.E))
+        return e * e * self.offset + 1e-300
 
     def row_scale(self, v: np.ndarray) -> float:
         """The magnitude a unit row's violation is judged against: ``‖v‖ + offset``, the scale
@@ -141,7 +145,11 @@ def certify(p: LsiProblem, v: np.ndarray, num: CascadeNumerics, active_tol: floa
         residual = float(np.linalg.norm(g))
     else:
         residual = float(nnls(B, g, maxiter=50 * B.shape[1] + 100)[1])
-    return residual <= num.stationarity_tol * p.gradient_scale(v)
+    return residual <= _stationarity_tol(p, v, num)
+
+
+def _stationarity_tol(p: LsiProblem, v, num: CascadeNumerics) -> float:
+    return num.stationarity_tol * p.gradient_scale(v) + num.roundoff_tol * p.gradient_roundoff()
 
 
 def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num):
@@ -204,9 +212,7 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
         W = np.array(sorted(side), dtype=int)
         target = _solve_on(p, W, np.array([side[i] for i in W]), v, num)
         step = target - v
-        if np.linalg.norm(p.E @ step) <= num.lstsq_rcond * (
-            np.linalg.norm(p.f) + np.linalg.norm(p.E @ v)
-        ) and np.linalg.norm(step) <= num.lstsq_rcond * (1.0 + np.linalg.norm(v)):
+        if _no_gain(p, v, target, num):
             wrong = _wrong_sign_row(p, v, W, side, num)
             if wrong is None:
                 break
@@ -220,13 +226,22 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
     return v, certify(p, v, num, num.active_tol)
 
 
+def _no_gain(p: LsiProblem, v, target, num) -> bool:
+    """Is ``v`` already a minimiser on the working set? True when the subproblem's minimiser
+    does not improve on it beyond round-off (a convex objective: equal value means minimiser)."""
+    size = (float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)
+            + float(np.linalg.norm(p.f))) ** 2
+    gain = p.objective(v) - p.objective(target)
+    return gain <= num.lstsq_rcond * p.objective(v) + num.lstsq_rcond**2 * size
+
+
 def _wrong_sign_row(p: LsiProblem, v, W, side, num) -> int | None:
     """Smallest working row whose multiplier has the wrong sign, or None."""
     if W.size == 0:
         return None
     g = p.gradient(v)
     lam = np.linalg.lstsq(p.M[W].T, g, rcond=None)[0]  # ∇ = Σ λ_i m_i
-    tol = num.stationarity_tol * (p.gradient_scale(v) + 1e-300)
+    tol = _stationarity_tol(p, v, num)
     for i, l_i in zip(W, lam, strict=True):
         if p.lo[i] == p.up[i]:
             continue  # an equality row: any sign

@@ -17,6 +17,11 @@ from .level_qp import solve_level_qp
 from .tasks import interval_residual
 
 
+#: A level QP whose answer leaves less than this fraction of its starting residual is posed
+#: again around the answer and solved once more (iterative refinement, see ``_level_qp``).
+REFINE_RATIO = 1e-3
+
+
 class _Run:
     """State of one cascade: current solution, locked nullspace basis, locked inequalities.
 
@@ -109,16 +114,43 @@ class _Run:
 
     # -- the level QP --------------------------------------------------------------------------
     def _level_qp(self, k: int, rows: "_UnitRows") -> bool:
-        """Level QP in ``v = (z, s)`` (module docstring of hqp.level_qp); False if no freedom."""
-        x, A, C = self.x, rows.A, rows.C
+        """Level QP in ``v = (u, s)`` (module docstring of hqp.level_qp); False if no freedom.
+
+        When the answer cancels most of the level's starting residual (by more than
+        ``REFINE_RATIO``), the QP is posed again around the new point and solved once more
+        (iterative refinement): the certificate of the first round is relative to the large
+        starting residual, the second round's to the small final one.
+        """
         Zr = self._relevant_basis(k, rows)
-        r, mc = Zr.shape[1], C.shape[0]
-        if r == 0:  # nothing this level can move: no QP with no variables
+        if Zr.shape[1] == 0:  # nothing this level can move: no QP with no variables
             return False
-        blocks = [np.hstack([(A * rows.a_norm[:, None]) @ Zr, np.zeros((A.shape[0], mc))])]
+        T, inv_sigma = self._scaled_basis(Zr, rows)
+        reasons = []
+        for _ in range(2):
+            problem, v0 = self._pose(T, inv_sigma, rows)
+            answer = solve_level_qp(problem, v0, self.solver, k)
+            self.qp_calls += answer.qp_calls
+            if answer.fallback:
+                reasons.append(answer.fallback)
+            self.x = self.x + T @ answer.v[: T.shape[1]]
+            start = float(np.linalg.norm(problem.f))
+            left = float(np.linalg.norm(problem.E @ answer.v - problem.f))
+            if self.solver.damping > 0 or not left < REFINE_RATIO * start:
+                break
+        if reasons:
+            self.fallbacks[k - 1] = "; ".join(reasons)
+        return True
+
+    def _pose(self, T: np.ndarray, inv_sigma: np.ndarray, rows: "_UnitRows"):
+        """The level's :class:`LsiProblem` around the current ``x`` and its feasible start."""
+        x, A, C = self.x, rows.A, rows.C
+        r, mc = T.shape[1], C.shape[0]
+        blocks = [np.hstack([(A * rows.a_norm[:, None]) @ T, np.zeros((A.shape[0], mc))])]
         f = [(rows.a_target - A @ x) * rows.a_norm]
-        if self.solver.damping > 0 and A.shape[0]:
-            blocks.append(np.hstack([np.sqrt(self.solver.damping) * np.eye(r), np.zeros((r, mc))]))
+        if self.solver.damping > 0 and A.shape[0]:  # μ‖Δẏ‖² = μ‖Σ⁻¹u‖²
+            blocks.append(
+                np.hstack([np.sqrt(self.solver.damping) * np.diag(inv_sigma), np.zeros((r, mc))])
+            )
             f.append(np.zeros(r))
         blocks.append(np.hstack([np.zeros((mc, r)), np.diag(rows.c_norm)]))
         f.append(np.zeros(mc))
@@ -127,19 +159,14 @@ class _Run:
         E, f_vec = E / e_scale, f_vec / e_scale  # objective times a constant: same minimiser
         y = C @ x
         s0 = interval_residual(y, rows.c_lo, rows.c_up)
-        lvl = np.hstack([C @ Zr, -np.eye(mc)])
+        lvl = np.hstack([C @ T, -np.eye(mc)])
         lvl_norm = row_norms(lvl)
-        M_lock, lo_lock, up_lock = self._locked_rows(Zr, r + mc)
+        M_lock, lo_lock, up_lock = self._locked_rows(T, r + mc)
         M = np.vstack([M_lock, lvl / lvl_norm[:, None]])
         lo = np.concatenate([lo_lock, (rows.c_lo - y) / lvl_norm])
         up = np.concatenate([up_lock, (rows.c_up - y) / lvl_norm])
         problem = LsiProblem(E, f_vec, M, lo, up, _norm(x))
-        answer = solve_level_qp(problem, np.concatenate([np.zeros(r), s0]), self.solver, k)
-        self.qp_calls += answer.qp_calls
-        if answer.fallback:
-            self.fallbacks[k - 1] = answer.fallback
-        self.x = x + Zr @ answer.v[:r]
-        return True
+        return problem, np.concatenate([np.zeros(r), s0])
 
     def _relevant_basis(self, k: int, rows: "_UnitRows") -> np.ndarray:
         """Orthonormal basis of the free directions this level's rows or the locks can see.
@@ -156,6 +183,19 @@ class _Run:
         _, s, Vt = np.linalg.svd(R, full_matrices=False)
         rank = int((s > self.num.rank_tol * max(1.0, s[0])).sum())
         return self.Z @ Vt[:rank].T
+
+    def _scaled_basis(self, Zr: np.ndarray, rows: "_UnitRows"):
+        """``Zr V Σ⁻¹`` from the SVD ``U Σ Vᵀ`` of the rows this level sees, and ``Σ⁻¹``.
+
+        In these coordinates the level's and the locked unit rows form a matrix with
+        orthonormal columns: a direction the rows barely see (σ = 1e-6, a near-singular
+        Jacobian) is as long as any other, so the backends' tolerances and the KKT
+        certificate weigh every direction alike instead of overlooking the weak one.
+        """
+        R = np.vstack([rows.A, rows.C, self.G]) @ Zr
+        _, s, Vt = np.linalg.svd(R, full_matrices=False)
+        inv_sigma = 1.0 / s
+        return Zr @ (Vt.T * inv_sigma), inv_sigma
 
     def _locked_rows(self, Zr: np.ndarray, width: int):
         """Locked inequalities in the coordinates ``z`` of ``Zr`` (padded to ``width``), unit rows.
@@ -258,18 +298,23 @@ def _within(y, lo, up, tol, scale) -> bool:
 def _merge_parallel_rows(M, lo, up, r, parallel_tol):
     """Merge unit rows that the projection made parallel into one row per direction.
 
+    Parallel means ``‖m_i ∓ m_j‖ ≤ parallel_tol`` (a distance, not ``1 − |cos|``, which
+    cannot resolve directions closer than ~1e-8 and would merge the distinct rows of a
+    near-singular Jacobian).
     Rows with the same direction (or the opposite one) are replaced by a single row with the
     intersected interval. The feasible set is unchanged, and the degenerate pairs that make
     backends fail disappear (in a 1-D nullspace every row becomes one interval).
     """
     if M.shape[0] < 2:
         return M, lo, up
-    cos = M[:, :r] @ M[:, :r].T
-    parallel = np.abs(cos) >= 1 - parallel_tol
+    D = M[:, None, :r]
+    same = np.linalg.norm(D - M[None, :, :r], axis=2) <= parallel_tol
+    opposite = np.linalg.norm(D + M[None, :, :r], axis=2) <= parallel_tol
+    parallel = same | opposite
     rep = np.argmax(parallel, axis=1)  # first row of each row's direction class
     if np.all(rep == np.arange(rep.size)):
         return M, lo, up
-    sign = np.sign(cos[np.arange(rep.size), rep])
+    sign = np.where(same[np.arange(rep.size), rep], 1.0, -1.0)
     lo_rep = np.where(sign > 0, lo, -up)
     up_rep = np.where(sign > 0, up, -lo)
     keep = np.unique(rep)

@@ -28,8 +28,8 @@ class CascadeNumerics:
             pinned as an equality for lower levels; below that it stays an inequality.
         feasibility_tol: relative violation of a row accepted as feasible (closed-form test,
             certificates).
-        parallel_tol: locked rows whose unit directions agree to ``|cos| ≥ 1 − parallel_tol``
-            are merged into one row before a backend sees them.
+        parallel_tol: locked unit rows closer than this (``‖m_i ∓ m_j‖``) are merged into one
+            row before a backend sees them (a degenerate pair makes active-set backends fail).
         stationarity_tol: relative KKT stationarity residual that certifies a level optimum.
         polish_active_tols: distances to a bound (relative) under which a backend's answer is
             taken to reveal an active row; tried in turn until the guess is certified.

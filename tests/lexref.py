@@ -103,7 +103,9 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
         N = _null(KW, n)
         target = vp + N @ _lsq(qp.F @ N, qp.h - qp.F @ vp, f_scale)
         p = target - v
-        if np.linalg.norm(p) <= 1e-14 * (1 + np.linalg.norm(v)):
+        # v minimises the subproblem too when the target does not improve on it (round-off)
+        size = (np.linalg.norm(qp.F) * np.linalg.norm(v) + np.linalg.norm(qp.h)) ** 2
+        if qp.obj(v) - qp.obj(target) <= 1e-13 * qp.obj(v) + 1e-26 * size:
             g = qp.grad(v)
             lam = np.linalg.lstsq(KW.T, g, rcond=None)[0] if W else np.zeros(0)
             scale = STAT_RTOL * (np.linalg.norm(qp.F.T @ (qp.F @ v)) + np.linalg.norm(qp.F.T @ qp.h))
