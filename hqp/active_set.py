@@ -57,16 +57,15 @@ class LsiProblem:
         return self.E.T @ (self.E @ v - self.f)
 
     def gradient_scale(self, v: np.ndarray) -> float:
-        """Size of the terms that make up the gradient, ``‖E‖(‖E‖‖v‖ + ‖f‖)``."""
-        e = float(np.linalg.norm(self.E))
-        return e * (e * float(np.linalg.norm(v)) + float(np.linalg.norm(self.f)))
+        """Size of the terms that make up the gradient, ``‖EᵀE v‖ + ‖Eᵀf‖``."""
+        return float(np.linalg.norm(self.E.T @ (self.E @ v)) + np.linalg.norm(self.E.T @ self.f))
 
-    def gradient_roundoff(self) -> float:
-        """Round-off the data carry into the gradient, ``‖E‖²·offset`` (times eps): ``f`` is a
-        residual computed at a point of size ``offset``; it matters when the objective is 0
+    def gradient_roundoff(self, v: np.ndarray) -> float:
+        """Round-off in the gradient (times eps): ``‖E‖²(‖v‖ + offset)`` — ``f`` is a residual
+        computed at a point of size ``offset``. It is what is left when the objective is 0
         and the gradient is nothing but round-off."""
         e = float(np.linalg.norm(self.E))
-        return e * e * self.offset + 1e-300
+        return e * e * (float(np.linalg.norm(v)) + self.offset) + 1e-300
 
     def row_scale(self, v: np.ndarray) -> float:
         """The magnitude a unit row's violation is judged against: ``‖v‖ + offset``, the scale
@@ -134,22 +133,38 @@ def active_rows(p: LsiProblem, v: np.ndarray, tol: float) -> tuple[np.ndarray, n
 
 def certify(p: LsiProblem, v: np.ndarray, num: CascadeNumerics, active_tol: float) -> bool:
     """KKT certificate of ``v``: feasible, and ``∇ = Σ λ_i m_i`` with ``λ ≥ 0`` on rows at their
-    lower bound and ``λ ≤ 0`` on rows at their upper bound (any sign when both)."""
+    lower bound and ``λ ≤ 0`` on rows at their upper bound (any sign when both).
+
+    The stationarity test is made in Jacobi-scaled variables (each column of ``E`` of unit
+    norm): a slack whose objective weight is 1e-12 of the largest still has its gradient
+    judged on its own scale, not drowned in the heavy rows' round-off.
+    """
     if not np.all(np.isfinite(v)) or not p.feasible(v, num.feasibility_tol):
         return False
     at_lo, at_up = active_rows(p, v, active_tol)
-    g = p.gradient(v)
-    cols = [p.M[at_lo].T, -p.M[at_up].T]
-    B = np.hstack(cols)
+    d = _jacobi(p)
+    g = p.gradient(v) / d
+    B = np.hstack([p.M[at_lo].T, -p.M[at_up].T]) / d[:, None]
     if B.shape[1] == 0:
         residual = float(np.linalg.norm(g))
     else:
+        B = B / np.maximum(np.linalg.norm(B, axis=0), 1e-300)
         residual = float(nnls(B, g, maxiter=50 * B.shape[1] + 100)[1])
-    return residual <= _stationarity_tol(p, v, num)
+    return residual <= _stationarity_tol(p, v, num, d)
 
 
-def _stationarity_tol(p: LsiProblem, v, num: CascadeNumerics) -> float:
-    return num.stationarity_tol * p.gradient_scale(v) + num.roundoff_tol * p.gradient_roundoff()
+def _jacobi(p: LsiProblem) -> np.ndarray:
+    """Column norms of ``E`` (1 for columns the objective does not see)."""
+    d = np.linalg.norm(p.E, axis=0)
+    return np.where(d > 0, d, 1.0)
+
+
+def _stationarity_tol(p: LsiProblem, v, num: CascadeNumerics, d: np.ndarray) -> float:
+    """Accepted stationarity residual in the Jacobi-scaled variables ``d ∘ v``."""
+    scaled = LsiProblem(p.E / d, p.f, p.M, p.lo, p.up, p.offset)
+    return num.stationarity_tol * scaled.gradient_scale(v * d) + (
+        num.roundoff_tol * scaled.gradient_roundoff(v * d)
+    )
 
 
 def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num):
@@ -236,12 +251,15 @@ def _no_gain(p: LsiProblem, v, target, num) -> bool:
 
 
 def _wrong_sign_row(p: LsiProblem, v, W, side, num) -> int | None:
-    """Smallest working row whose multiplier has the wrong sign, or None."""
+    """Smallest working row whose multiplier has the wrong sign, or None (the test in
+    Jacobi-scaled variables, as :func:`certify`)."""
     if W.size == 0:
         return None
-    g = p.gradient(v)
-    lam = np.linalg.lstsq(p.M[W].T, g, rcond=None)[0]  # ∇ = Σ λ_i m_i
-    tol = _stationarity_tol(p, v, num)
+    d = _jacobi(p)
+    B = p.M[W].T / d[:, None]
+    norms = np.maximum(np.linalg.norm(B, axis=0), 1e-300)
+    lam = np.linalg.lstsq(B / norms, p.gradient(v) / d, rcond=None)[0]  # ∇ = Σ λ_i m_i
+    tol = _stationarity_tol(p, v, num, d)
     for i, l_i in zip(W, lam, strict=True):
         if p.lo[i] == p.up[i]:
             continue  # an equality row: any sign

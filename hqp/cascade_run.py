@@ -19,7 +19,7 @@ from .tasks import interval_residual
 
 #: A level QP whose answer leaves less than this fraction of its starting residual is posed
 #: again around the answer and solved once more (iterative refinement, see ``_level_qp``).
-REFINE_RATIO = 1e-3
+REFINE_RATIO = 1.0
 
 
 class _Run:
