@@ -13,6 +13,7 @@ from .errors import (
     BackendError,
     BoundsError,
     ConfigurationError,
+    DataTypeError,
     HqpError,
     NonFiniteError,
     ShapeError,
@@ -20,6 +21,7 @@ from .errors import (
 )
 from .icat import ICAT, icat_pinv, icat_task, reg_pinv
 from .lexls import LexLSFormatError, read_lexls
+from .numerics import CascadeNumerics
 from .rotations import cart_error, reduced_versor_lemma, saturate, versor_lemma
 from .solution import Solution
 from .tasks import DEFAULT_ICAT_PARAMS, Equality, Inequality, Task
@@ -33,7 +35,9 @@ __all__ = [
     "BackendError",
     "BoundsError",
     "CascadeQP",
+    "CascadeNumerics",
     "ConfigurationError",
+    "DataTypeError",
     "Equality",
     "HqpError",
     "Inequality",

@@ -29,14 +29,14 @@ BACKEND_SETTINGS: dict[str, dict] = {
         "eps_abs": 1e-9,
         "eps_rel": 1e-9,
         "polishing": False,
-        "max_iter": 200_000,
+        "max_iter": 20_000,
         "adaptive_rho": True,
         "raise_error": False,  # failures are reported as BackendError by hqp
     },
     # Proximal augmented Lagrangian: default eps_abs is 1e-3 in qpsolvers; 1e-10 still left x
     # ~2e-6 off on small well-posed level QPs, 1e-12 brings it to ~2e-7. (Its duality-gap
     # criterion is tighter still, but with LexLS's 1e12 bounds it never closes.)
-    "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 10_000, "backend": "dense"},
+    "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 1_000, "backend": "dense"},
     # Dual active set (Goldfarb-Idnani): exact, no tolerance to set.
     "quadprog": {},
     # Primal-dual active set: feasibility tolerances well below the cascade's FEASIBILITY_TOL,

@@ -16,7 +16,6 @@ from .hierarchy import StackedLevel
 from .level_qp import solve_level_qp
 from .tasks import interval_residual
 
-
 #: A level QP whose answer leaves less than this fraction of its starting residual is posed
 #: again around the answer and solved once more (iterative refinement, see ``_level_qp``).
 REFINE_RATIO = 1.0
@@ -62,7 +61,7 @@ class _Run:
         self._lock(k, rows)
         return "qp" if moved else "locked"
 
-    def _closed_form(self, k: int, rows: "_UnitRows"):
+    def _closed_form(self, k: int, rows: _UnitRows):
         """Least-squares step of the equality rows in ``Z`` and the nullspace that remains."""
         A, x, Z = rows.A, self.x, self.Z
         if A.shape[0] == 0:
@@ -113,7 +112,7 @@ class _Run:
         )
 
     # -- the level QP --------------------------------------------------------------------------
-    def _level_qp(self, k: int, rows: "_UnitRows") -> bool:
+    def _level_qp(self, k: int, rows: _UnitRows) -> bool:
         """Level QP in ``v = (u, s)`` (module docstring of hqp.level_qp); False if no freedom.
 
         When the answer cancels most of the level's starting residual (by more than
@@ -141,7 +140,7 @@ class _Run:
             self.fallbacks[k - 1] = "; ".join(reasons)
         return True
 
-    def _pose(self, T: np.ndarray, inv_sigma: np.ndarray, rows: "_UnitRows"):
+    def _pose(self, T: np.ndarray, inv_sigma: np.ndarray, rows: _UnitRows):
         """The level's :class:`LsiProblem` around the current ``x`` and its feasible start."""
         x, A, C = self.x, rows.A, rows.C
         r, mc = T.shape[1], C.shape[0]
@@ -168,7 +167,7 @@ class _Run:
         problem = LsiProblem(E, f_vec, M, lo, up, _norm(x))
         return problem, np.concatenate([np.zeros(r), s0])
 
-    def _relevant_basis(self, k: int, rows: "_UnitRows") -> np.ndarray:
+    def _relevant_basis(self, k: int, rows: _UnitRows) -> np.ndarray:
         """Orthonormal basis of the free directions this level's rows or the locks can see.
 
         Directions of ``Z`` that nothing touches are flat: a backend may return anything along
@@ -184,7 +183,7 @@ class _Run:
         rank = int((s > self.num.rank_tol * max(1.0, s[0])).sum())
         return self.Z @ Vt[:rank].T
 
-    def _scaled_basis(self, Zr: np.ndarray, rows: "_UnitRows"):
+    def _scaled_basis(self, Zr: np.ndarray, rows: _UnitRows):
         """``Zr V Σ⁻¹`` from the SVD ``U Σ Vᵀ`` of the rows this level sees, and ``Σ⁻¹``.
 
         In these coordinates the level's and the locked unit rows form a matrix with
@@ -217,7 +216,7 @@ class _Run:
         return _merge_parallel_rows(M, lo, up, GZ.shape[1], self.num.parallel_tol)
 
     # -- locks ---------------------------------------------------------------------------------
-    def _lock(self, k: int, rows: "_UnitRows") -> None:
+    def _lock(self, k: int, rows: _UnitRows) -> None:
         """Lock the level at ``x``: pinned rows into ``Z``, the others into ``G``."""
         y = rows.C @ self.x
         w = interval_residual(y, rows.c_lo, rows.c_up)

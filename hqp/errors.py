@@ -15,6 +15,10 @@ class NonFiniteError(HqpError, ValueError):
     """An input contains NaN or Inf where a finite number is required."""
 
 
+class DataTypeError(HqpError, TypeError):
+    """An input is not real numbers (complex values, strings, objects)."""
+
+
 class BoundsError(HqpError, ValueError):
     """An inequality task has ``lower > upper`` on some row."""
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import hierarchy
 from .bells import dec
-from .errors import ConfigurationError, ShapeError
+from .errors import ConfigurationError, NonFiniteError, ShapeError
 from .hierarchy import Level
 from .solution import Solution
 from .tasks import DEFAULT_ICAT_PARAMS
@@ -31,7 +31,13 @@ DAMPING_PARAMS: tuple[float, float, float] = DEFAULT_ICAT_PARAMS
 def reg_pinv(M, lam: float, threshold: float) -> np.ndarray:
     """SVD-regularised pseudo-inverse: ``σ⁺ = σ / (σ² + Dec(0, thr, 0, λ, σ))``."""
     M = np.asarray(M, dtype=float)
-    U, s, Vt = np.linalg.svd(M, full_matrices=False)
+    try:
+        U, s, Vt = np.linalg.svd(M, full_matrices=False)
+    except np.linalg.LinAlgError as exc:  # entries ~1e300 overflow to inf inside iCAT's products
+        raise NonFiniteError(
+            "iCAT: the regularised matrix overflowed (task entries too large for iCAT's "
+            "products; keep them below ~1e150)"
+        ) from exc
     p = dec(0.0, threshold, 0.0, lam, s)
     s_inv = s / (s * s + p)
     return (Vt.T * s_inv) @ U.T

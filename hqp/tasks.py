@@ -13,7 +13,8 @@ tracks while the row is active. The cascaded QP ignores activations and referenc
 inequality rows as bounds and equality rows as targets (see :mod:`hqp.cascade`).
 
 Inputs are validated at construction; any problem raises an :class:`hqp.HqpError` subclass that
-names the task and the array.
+names the task and the array. A task keeps its own read-only float64 copies of the arrays it is
+given: editing the caller's arrays afterwards does not change the task.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import BoundsError, NonFiniteError, ShapeError
+from .errors import BoundsError, DataTypeError, NonFiniteError, ShapeError
 
 #: iCAT parameters (λ, threshold, η) of docs/icat.md used by every task unless told otherwise.
 DEFAULT_ICAT_PARAMS: tuple[float, float, float] = (1e-4, 1e-2, 10.0)
@@ -40,12 +41,28 @@ def _all_finite(a: np.ndarray) -> bool:
     return math.isfinite(float(a.sum())) or bool(np.isfinite(a).all())
 
 
+def _real_array(name: str, task: str, value) -> np.ndarray:
+    """A float64 *copy* of ``value`` (the task owns it, read-only); real numbers only.
+
+    Complex values would lose their imaginary part and strings would be parsed or fail with
+    numpy's own error: both are :class:`DataTypeError` naming the task and the array.
+    """
+    if isinstance(value, str | bytes):
+        raise DataTypeError(f"task {task!r}: {name} must be numbers, got the string {value!r}")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nested lists
+        raise ShapeError(f"task {task!r}: {name} is not a rectangular array ({exc})") from exc
+    if raw.dtype.kind not in "biuf":
+        kind = "complex" if raw.dtype.kind == "c" else f"non-numeric ({raw.dtype})"
+        raise DataTypeError(f"task {task!r}: {name} must be real numbers, got {kind} values")
+    out = np.array(raw, dtype=np.float64, copy=True)
+    out.setflags(write=False)
+    return out
+
+
 def _matrix(name: str, task: str, value) -> np.ndarray:
-    J = (
-        value
-        if type(value) is np.ndarray and value.dtype == np.float64
-        else np.asarray(value, float)
-    )
+    J = _real_array(name, task, value)
     if J.ndim == 1:
         J = J[None, :]
     if J.ndim != 2 or J.shape[0] == 0 or J.shape[1] == 0:
@@ -58,12 +75,11 @@ def _matrix(name: str, task: str, value) -> np.ndarray:
 
 
 def _vector(name: str, task: str, value, m: int, *, allow_inf: bool = False) -> np.ndarray:
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (m,):
-        v = value
-    elif np.ndim(value) == 0:
-        v = np.full(m, float(value))
+    v = _real_array(name, task, value)
+    if v.ndim == 0:
+        v = np.full(m, float(v))
     else:
-        v = np.asarray(value, dtype=float).reshape(-1)
+        v = v.reshape(-1)
     if v.shape != (m,):
         raise ShapeError(f"task {task!r}: {name} must have {m} entries (one per row), got {v.size}")
     if allow_inf:
@@ -75,13 +91,14 @@ def _vector(name: str, task: str, value, m: int, *, allow_inf: bool = False) -> 
     elif not _all_finite(v):
         rows = np.flatnonzero(~np.isfinite(v))
         raise NonFiniteError(f"task {task!r}: {name} contains NaN or Inf at rows {rows}")
+    v.setflags(write=False)
     return v
 
 
 def _activation(task: str, value, m: int) -> np.ndarray:
     if value is None:
         return np.ones(m)
-    a = np.asarray(value, dtype=float)
+    a = _real_array("activation", task, value)
     if a.ndim == 2:  # a diagonal activation matrix is accepted too
         a = np.diag(a)
     a = _vector("activation", task, a, m)

@@ -113,11 +113,21 @@ def test_empty_level_list_is_a_configuration_error(cls):
         _solver(cls).solve([])
 
 
-@pytest.mark.parametrize("cls", SOLVERS, ids=lambda c: c.__name__)
-def test_empty_level_is_a_configuration_error_naming_the_level(cls):
-    levels = [[hqp.Equality(np.eye(2), np.zeros(2))], []]
-    with pytest.raises(hqp.ConfigurationError, match="level 2"):
-        _solver(cls).solve(levels)
+def test_empty_level_is_valid_for_the_cascade_and_trivially_met():
+    levels = [[hqp.Equality(np.eye(2), [1.0, 2.0])], [], [hqp.Equality(np.eye(2), [0.0, 0.0])]]
+    sol = hqp.CascadeQP().solve(levels)
+    assert sol.status[1] == "empty" and sol.residuals[1] == 0.0 and sol.slacks[1].shape == (0,)
+    np.testing.assert_allclose(sol.x, [1.0, 2.0], atol=1e-12)
+
+
+def test_hierarchy_of_empty_levels_only_is_a_configuration_error():
+    with pytest.raises(hqp.ConfigurationError, match="empty"):
+        hqp.CascadeQP().solve([[], []])
+
+
+def test_icat_rejects_an_empty_level_with_a_configuration_error():
+    with pytest.raises(hqp.ConfigurationError):
+        hqp.ICAT().solve([[hqp.Equality(np.eye(2), np.zeros(2))], []])
 
 
 def test_icat_level_with_different_icat_parameters_is_a_configuration_error():
@@ -185,10 +195,11 @@ def _needs_a_qp_at_level_2():
     ]
 
 
-def test_backend_failure_names_level_and_backend_via_monkeypatch(monkeypatch):
+def test_backend_returning_nothing_is_recovered_and_reported(monkeypatch):
     backend = "quadprog" if "quadprog" in hqp.available_backends() else hqp.available_backends()[0]
     levels = _needs_a_qp_at_level_2()
-    hqp.CascadeQP(backend=backend).solve(levels)  # sanity: solvable normally
+    normal = hqp.CascadeQP(backend=backend).solve(levels)
+    assert normal.fallbacks == {}
 
     def failing_solve_problem(problem, solver=None, **kwargs):
         sol = qpsolvers.Solution(problem)
@@ -197,33 +208,87 @@ def test_backend_failure_names_level_and_backend_via_monkeypatch(monkeypatch):
         return sol
 
     monkeypatch.setattr(qpsolvers, "solve_problem", failing_solve_problem)
-    with pytest.raises(hqp.BackendError) as exc:
-        hqp.CascadeQP(backend=backend).solve(levels)
-    err = exc.value
-    assert err.level == 2, f".level = {err.level!r}, expected 2 (1-based)"
-    assert err.backend == backend
-    assert "level 2" in str(err) and backend in str(err)
+    sol = hqp.CascadeQP(backend=backend).solve(levels)
+    assert list(sol.fallbacks) == [1], sol.fallbacks  # level 2, 0-based like sol.slacks
+    assert backend in sol.fallbacks[1] and "failed" in sol.fallbacks[1]
+    np.testing.assert_allclose(sol.residuals, normal.residuals, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(sol.x, normal.x, atol=1e-10)
 
 
-def test_backend_exception_is_wrapped_as_backend_error(monkeypatch):
+def test_backend_exception_is_recovered_and_named_in_the_fallback(monkeypatch):
     backend = "quadprog" if "quadprog" in hqp.available_backends() else hqp.available_backends()[0]
+    normal = hqp.CascadeQP(backend=backend).solve(_needs_a_qp_at_level_2())
 
     def raising_solve_problem(problem, solver=None, **kwargs):
         raise ValueError("constraints are inconsistent")
 
     monkeypatch.setattr(qpsolvers, "solve_problem", raising_solve_problem)
-    with pytest.raises(hqp.BackendError) as exc:
-        hqp.CascadeQP(backend=backend).solve(_needs_a_qp_at_level_2())
-    assert exc.value.level == 2 and exc.value.backend == backend
-    assert "level 2" in str(exc.value) and backend in str(exc.value)
+    sol = hqp.CascadeQP(backend=backend).solve(_needs_a_qp_at_level_2())
+    assert "constraints are inconsistent" in sol.fallbacks[1]
+    np.testing.assert_allclose(sol.x, normal.x, atol=1e-10)
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")  # qpsolvers warns about OSQP's status
-def test_osqp_with_one_iteration_fails_with_backend_error():
+def test_osqp_stopped_after_one_iteration_still_gives_the_exact_answer():
     if "osqp" not in hqp.available_backends():
         pytest.skip("osqp is not installed")
-    solver = hqp.CascadeQP(backend="osqp", settings={"max_iter": 1})
-    with pytest.raises(hqp.BackendError) as exc:
-        solver.solve(_needs_a_qp_at_level_2())
-    assert exc.value.level == 2 and exc.value.backend == "osqp"
-    assert "level 2" in str(exc.value) and "osqp" in str(exc.value)
+    exact = hqp.CascadeQP(backend="quadprog").solve(_needs_a_qp_at_level_2())
+    sol = hqp.CascadeQP(backend="osqp", settings={"max_iter": 1}).solve(_needs_a_qp_at_level_2())
+    np.testing.assert_allclose(sol.residuals, exact.residuals, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(sol.x, exact.x, atol=1e-9)
+
+
+# ------------------------------------------------------------------------------------------
+# bad input at construction (issue #8, item 8)
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("bad", [1j, "1.0", "a", None, object()], ids=repr)
+def test_non_real_targets_are_a_data_type_error_naming_the_task(bad):
+    with pytest.raises(hqp.HqpError, match="'t'"):
+        hqp.Equality([[1.0, 0.0]], [bad], name="t")
+
+
+def test_complex_jacobian_is_a_data_type_error_not_silently_truncated():
+    with pytest.raises(hqp.DataTypeError, match="complex"):
+        hqp.Inequality(np.array([[1.0 + 1e-3j, 0.0]]), upper=[1.0], name="c")
+
+
+def test_a_task_owns_copies_of_its_arrays():
+    J, b = np.eye(2), np.array([1.0, 2.0])
+    task = hqp.Equality(J, b)
+    J[0, 0], b[0] = 5.0, 7.0
+    assert task.J[0, 0] == 1.0 and task.target[0] == 1.0
+    with pytest.raises(ValueError):  # read-only: a frozen task cannot be edited through them
+        task.J[0, 0] = 3.0
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"regularization": -1.0},
+        {"regularization": float("nan")},
+        {"proximal_refinements": -1},
+        {"damping": -1e-3},
+        {"settings": {"no_such_setting": 1}},
+        {"settings": "eps_abs=1e-9"},
+        {"numerics": {"rank_tol": 1e-9}},
+    ],
+    ids=lambda kw: next(iter(kw)),
+)
+def test_bad_solver_parameters_raise_at_construction(kwargs):
+    backend = "osqp" if "osqp" in hqp.available_backends() else "quadprog"
+    with pytest.raises(hqp.ConfigurationError):
+        hqp.CascadeQP(backend, **kwargs)
+
+
+@pytest.mark.parametrize("field", ["rank_tol", "active_tol", "feasibility_tol"])
+@pytest.mark.parametrize("value", [0.0, -1e-9, float("inf"), "1e-9"])
+def test_bad_numerics_raise_a_configuration_error(field, value):
+    with pytest.raises(hqp.ConfigurationError, match=field):
+        hqp.CascadeNumerics(**{field: value})
+
+
+def test_icat_on_entries_of_1e300_raises_an_hqp_error():
+    with pytest.raises(hqp.NonFiniteError, match="iCAT"), np.errstate(all="ignore"):
+        hqp.ICAT().solve([[hqp.Equality(np.full((1, 2), 1e300), [1.0])]])
