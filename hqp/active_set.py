@@ -227,7 +227,7 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
         W = np.array(sorted(side), dtype=int)
         target = _solve_on(p, W, np.array([side[i] for i in W]), v, num)
         step = target - v
-        if _no_gain(p, v, target, num):
+        if no_gain(p, v, target, num):
             wrong = _wrong_sign_row(p, v, W, side, num)
             if wrong is None:
                 break
@@ -241,7 +241,7 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
     return v, certify(p, v, num, num.active_tol)
 
 
-def _no_gain(p: LsiProblem, v, target, num) -> bool:
+def no_gain(p: LsiProblem, v, target, num) -> bool:
     """Is ``v`` already a minimiser on the working set? True when the subproblem's minimiser
     does not improve on it beyond round-off (a convex objective: equal value means minimiser)."""
     size = (float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)

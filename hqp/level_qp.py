@@ -10,7 +10,8 @@ level's inequality slacks, each divided by its row's norm so that every constrai
 unit norm. The chain below always returns a feasible point and says how it got there:
 
 1. the configured backend (with its regularisation and proximal refinements), then
-   :func:`hqp.active_set.polish` on its answer — the normal path when it is certified;
+   :func:`hqp.active_set.polish` on its answer, and hqp's active-set method warm-started from
+   it (which stops at once at a true optimum) — the normal path when it is certified;
 2. otherwise hqp's own active-set solver from the best feasible point so far (the reason is
    recorded as a *fallback*);
 3. otherwise every other installed preferred backend, polished;
@@ -80,6 +81,13 @@ def solve_level_qp(p: LsiProblem, v0: np.ndarray, solver, level: int) -> LevelAn
         v, ok, n_calls = backend_attempt(p, v0, solver, solver.backend, level)
         calls += n_calls
         if ok:
+            # The KKT test is normwise: blind to a row 1e-8 lighter than its neighbours. The
+            # active-set method, warm-started here, judges by the objective itself: it stops
+            # at once at a true optimum and otherwise moves to one.
+            better, ok_better = active_set.solve(p, v, num)
+            if ok_better and not active_set.no_gain(p, v, better, num):
+                reason = f"{solver.backend} answer not optimal; improved by hqp active set"
+                return LevelAnswer(better, True, calls, reason)
             return LevelAnswer(v, True, calls)
         keep(v)
         reasons.append(f"{solver.backend} answer not certified optimal")

@@ -1,0 +1,126 @@
+"""Property-based tests (hypothesis, derandomized): every class of issue #8 solved exactly.
+
+Each example draws a class and a seed, builds the hierarchy with ``fuzz_cases`` and solves it
+with the independent reference ``lexref`` (strict lexicographic, KKT-certified per level, no
+hqp code) and with ``hqp.CascadeQP`` on every installed preferred backend. Properties:
+
+* never raises on valid input;
+* every level's ‖w_k‖² within 1e-8 relative or 1e-10 absolute of the reference (cases whose
+  reference does not certify itself are discarded with ``assume``);
+* the same input twice gives a bit-identical ``x``, and no input array is modified;
+* the same problem in another encoding (``lower == upper`` rows inside an Inequality, or split
+  into Equality tasks) gives the same level optima.
+
+``derandomize=True`` makes CI deterministic; fresh seeds are drawn by changing nothing but
+``HQP_FUZZ_SEED`` (see docs/numerics.md) — the suite must generalise, not memorise.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import fuzz_cases as F
+import lexref
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import hqp
+from hqp.backends import PREFERRED_BACKENDS
+
+BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
+OFFSET = int(os.environ.get("HQP_FUZZ_SEED", "0"))
+SETTINGS = settings(
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
+seeds = st.integers(min_value=0, max_value=2**31 - 1).map(lambda s: s + OFFSET)
+
+
+def _solve_all(levels):
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return {b: hqp.CascadeQP(b).solve(tasks) for b in BACKENDS}
+
+
+@pytest.mark.parametrize("name", list(F.CLASSES))
+@settings(SETTINGS, max_examples=12)
+@given(seed=seeds)
+def test_every_backend_meets_the_reference_on_every_level(name, seed):
+    levels = F.case(name, seed)
+    ref = lexref.solve(F.to_bounds(levels, F.n_vars(levels)))
+    assume(ref.certified)
+    for backend, sol in _solve_all(levels).items():
+        k = F.first_wrong_level(sol.residuals, ref.residuals)
+        assert k is None, (
+            f"{name}/{seed} on {backend}: level {k} ‖w‖² = {sol.residuals[k]!r}, "
+            f"reference {ref.residuals[k]!r} (status {sol.status}, fallbacks {sol.fallbacks})"
+        )
+
+
+@settings(SETTINGS, max_examples=15)
+@given(name=st.sampled_from(list(F.CLASSES)), seed=seeds)
+def test_same_input_twice_gives_a_bit_identical_x_and_inputs_are_untouched(name, seed):
+    levels = F.case(name, seed)
+    before = [[tuple(np.copy(a) for a in t[1:]) for t in tasks] for tasks in levels]
+    tasks = F.to_hqp(levels)
+    arrays = [np.copy(t.J) for level in tasks for t in level]
+    for backend in BACKENDS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            x1 = hqp.CascadeQP(backend).solve(tasks).x
+            x2 = hqp.CascadeQP(backend).solve(tasks).x
+        assert np.array_equal(x1, x2), f"{backend}: max |Δx| = {np.abs(x1 - x2).max()}"
+    for spec, saved in zip(levels, before, strict=True):
+        for t, arrays_before in zip(spec, saved, strict=True):
+            for a, b in zip(t[1:], arrays_before, strict=True):
+                assert np.array_equal(a, b)
+    assert all(
+        np.array_equal(t.J, a)
+        for t, a in zip([t for level in tasks for t in level], arrays, strict=True)
+    )
+
+
+def _split_equal_rows(levels):
+    """The same hierarchy with every ``lower == upper`` row of an Inequality as an Equality."""
+    out = []
+    for tasks in levels:
+        level = []
+        for t in tasks:
+            if t[0] == "in":
+                eq = t[2] == t[3]
+                if eq.any():
+                    level.append(("eq", t[1][eq], t[2][eq]))
+                if (~eq).any():
+                    level.append(("in", t[1][~eq], t[2][~eq], t[3][~eq]))
+            else:
+                level.append(t)
+        out.append(level)
+    return out
+
+
+@settings(SETTINGS, max_examples=15)
+@given(seed=seeds)
+def test_lower_equals_upper_rows_give_the_same_optima_as_equality_tasks(seed):
+    levels = F.case("lower==upper", seed)
+    plain, split = _solve_all(levels), _solve_all(_split_equal_rows(levels))
+    for backend in BACKENDS:
+        # row order within a level differs between the encodings, ‖w_k‖² does not
+        k = F.first_wrong_level(plain[backend].residuals, split[backend].residuals)
+        assert k is None, f"{backend}: level {k} differs between the two encodings"
+
+
+def test_the_exactness_criterion_flags_a_solution_one_part_in_a_million_off():
+    """The property above can fail: the same check rejects a slightly perturbed optimum."""
+    levels = F.case("mixed", 3)
+    ref = lexref.solve(F.to_bounds(levels, F.n_vars(levels)))
+    assert ref.certified
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    x = ref.x * (1 + 1e-6) + 1e-6
+    off = [float(np.sum((A @ x - np.clip(A @ x, lo, hi)) ** 2)) for A, lo, hi in bounds]
+    assert F.first_wrong_level(off, ref.residuals) is not None
