@@ -244,8 +244,10 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
 def no_gain(p: LsiProblem, v, target, num) -> bool:
     """Is ``v`` already a minimiser on the working set? True when the subproblem's minimiser
     does not improve on it beyond round-off (a convex objective: equal value means minimiser)."""
-    size = (float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)
-            + float(np.linalg.norm(p.f))) ** 2
+    size = (
+        float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)
+        + float(np.linalg.norm(p.f))
+    ) ** 2
     gain = p.objective(v) - p.objective(target)
     return gain <= num.lstsq_rcond * p.objective(v) + num.lstsq_rcond**2 * size
 

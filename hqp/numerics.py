@@ -68,9 +68,7 @@ class CascadeNumerics:
 
 
 def _positive_number(v) -> bool:
-    return (
-        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
-    )
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
 
 
 #: The defaults every solver uses unless told otherwise.

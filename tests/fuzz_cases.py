@@ -123,7 +123,7 @@ def large_bounds(rng):
                 lo[~np.isfinite(lo)] = -FREE
                 hi[~np.isfinite(hi)] = FREE
                 big = rng.random(lo.size) < 0.3
-                lo = np.where(big, -10 ** rng.uniform(6, 9, lo.size), lo)
+                lo = np.where(big, -(10 ** rng.uniform(6, 9, lo.size)), lo)
                 tasks[i] = ("in", t[1], lo, hi)
     return levels
 

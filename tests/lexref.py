@@ -8,9 +8,9 @@ rows are explicit constraints ``E x = e`` / ``g_lo ≤ G x ≤ g_hi``.
 
 Each level QP is solved by a textbook primal active-set method (Nocedal & Wright, Alg. 16.3)
 from the feasible point ``(x_prev, ŵ(x_prev))``: subproblems on the working set are solved by
-SVD null spaces and QR with column pivoting on rows sorted by decreasing norm. Rows are scaled to unit norm (``ŵ = w / ‖a‖``, weights ``‖a‖²`` in the
-objective). The answer of every level is then *certified* by :func:`level_certificate`:
-primal feasibility and KKT stationarity with sign-correct multipliers (NNLS). A case whose
+SVD null spaces and QR with column pivoting on rows sorted by decreasing norm. Rows are
+scaled to unit norm (``ŵ = w / ‖a‖``, weights ``‖a‖²`` in the objective). The answer of
+every level is then *certified* by :func:`level_certificate`: primal feasibility and KKT stationarity with sign-correct multipliers (NNLS). A case whose
 reference does not certify itself is not used to judge hqp (it is counted separately).
 
 A level is ``(A, lower, upper)``; ``lower == upper`` marks an equality row.
@@ -108,7 +108,9 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
         if qp.obj(v) - qp.obj(target) <= 1e-13 * qp.obj(v) + 1e-26 * size:
             g = qp.grad(v)
             lam = np.linalg.lstsq(KW.T, g, rcond=None)[0] if W else np.zeros(0)
-            scale = STAT_RTOL * (np.linalg.norm(qp.F.T @ (qp.F @ v)) + np.linalg.norm(qp.F.T @ qp.h))
+            scale = STAT_RTOL * (
+                np.linalg.norm(qp.F.T @ (qp.F @ v)) + np.linalg.norm(qp.F.T @ qp.h)
+            )
             bad = [
                 i
                 for i, li in zip(W, lam, strict=True)
@@ -147,7 +149,11 @@ def level_certificate(qp: _QP, v: np.ndarray) -> float:
         at_hi = np.isfinite(qp.hi) & (np.abs(y - qp.hi) <= tol)
     B = np.hstack([qp.K[at_lo].T, -qp.K[at_hi].T])
     g = qp.grad(v)
-    res = float(nnls(B, g, maxiter=100 * B.shape[1] + 100)[1]) if B.shape[1] else float(np.linalg.norm(g))
+    res = (
+        float(nnls(B, g, maxiter=100 * B.shape[1] + 100)[1])
+        if B.shape[1]
+        else float(np.linalg.norm(g))
+    )
     # the gradient's own terms, plus the round-off of F v itself (~1e-14 ‖F‖‖v‖, n·eps)
     f_norm = np.linalg.norm(qp.F, 2) if qp.F.size else 0.0
     gscale = (
@@ -171,35 +177,37 @@ def solve(levels) -> LexRef:
         nr = _norms(A)
         use = (nr > 0) & ((lo == hi) | np.isfinite(lo) | np.isfinite(hi))
         Ah, d = A[use] / nr[use, None], nr[use]
-        l, h = lo[use] / nr[use], hi[use] / nr[use]
+        lo_h, h = lo[use] / nr[use], hi[use] / nr[use]
         m = Ah.shape[0]
         # variables v = (x, ŵ); objective Σ d² ŵ²; constraints: locks and l ≤ Âx − ŵ ≤ h
         F = np.hstack([np.zeros((m, n)), np.diag(d)])
-        rows = [np.hstack([E, np.zeros((E.shape[0], m))]), np.hstack([G, np.zeros((G.shape[0], m))])]
+        rows = [
+            np.hstack([E, np.zeros((E.shape[0], m))]),
+            np.hstack([G, np.zeros((G.shape[0], m))]),
+        ]
         lvl = np.hstack([Ah, -np.eye(m)])
         lvl_n = _norms(lvl) if m else np.zeros(0)
         K = np.vstack([*rows, lvl / lvl_n[:, None] if m else lvl])
-        klo = np.concatenate([e, glo, l / lvl_n if m else l])
+        klo = np.concatenate([e, glo, lo_h / lvl_n if m else lo_h])
         khi = np.concatenate([e, ghi, h / lvl_n if m else h])
         qp = _QP(F, np.zeros(m), K, klo, khi)
         y = Ah @ x
-        v0 = np.concatenate([x, y - np.clip(y, l, h)])
+        v0 = np.concatenate([x, y - np.clip(y, lo_h, h)])
         v = _active_set(qp, v0) if m else v0
         worst = max(worst, level_certificate(qp, v) if m else 0.0)
-        x, w_hat = v[:n], v[n:]
-        full_w = np.zeros(A.shape[0])
+        x = v[:n]
         yA = A @ x
         full_w = yA - np.clip(yA, lo, hi)
         residuals.append(float(full_w @ full_w))
         # lock: rows with slack (relative) pinned at their value; the others stay inequalities
         scale = ACTIVE_RTOL * (np.linalg.norm(x) + 1e-14)
         yh = Ah @ x
-        wh = yh - np.clip(yh, l, h)
-        pin = (l == h) | (np.abs(wh) > scale)
+        wh = yh - np.clip(yh, lo_h, h)
+        pin = (lo_h == h) | (np.abs(wh) > scale)
         E, e = np.vstack([E, Ah[pin]]), np.concatenate([e, yh[pin]])
         keep = ~pin
         G = np.vstack([G, Ah[keep]])
-        glo = np.concatenate([glo, np.minimum(l[keep], yh[keep])])
+        glo = np.concatenate([glo, np.minimum(lo_h[keep], yh[keep])])
         ghi = np.concatenate([ghi, np.maximum(h[keep], yh[keep])])
     # final level: min ½‖x‖² over the locks
     K = np.vstack([E, G])

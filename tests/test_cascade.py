@@ -387,3 +387,70 @@ def test_damping_bounds_the_rate_near_a_singular_level(backend):
 def test_damping_must_be_a_nonnegative_number():
     with pytest.raises(hqp.ConfigurationError, match="damping"):
         hqp.CascadeQP(damping=-1.0)
+
+
+# ------------------------------------------------------------------------------------------
+# numerics settings and the root causes of issue #8, each as its 2-variable reproduction
+# ------------------------------------------------------------------------------------------
+
+
+def test_readme_numerics_table_matches_cascade_numerics():
+    import dataclasses
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    rows = dict(re.findall(r"^\| `(\w+)` \| ([^|]+?) \|", text, flags=re.M))
+    defaults = hqp.CascadeNumerics()
+    for field in dataclasses.fields(defaults):
+        assert field.name in rows, f"README numerics table lacks {field.name}"
+        assert eval(rows[field.name]) == getattr(defaults, field.name), field.name  # noqa: S307
+
+
+def test_numerics_are_passed_per_solver():
+    loose = hqp.CascadeNumerics(rank_tol=1e-3)
+    levels = [[hqp.Equality([[1.0, 0.0], [1.0, 1e-5]], [1.0, 2.0])]]
+    strict_sol = hqp.CascadeQP("quadprog").solve(levels)
+    loose_sol = hqp.CascadeQP("quadprog", numerics=loose).solve(levels)
+    assert strict_sol.residuals[0] < 1e-20 and strict_sol.dropped == {}
+    assert loose_sol.dropped == {0: 1} and loose_sol.residuals[0] > 0.1  # said, not hidden
+
+
+def test_a_tiny_row_with_a_unit_bound_is_met_exactly(backend):
+    sol = hqp.CascadeQP(backend).solve([[hqp.Inequality([[1e-6, 0.0]], lower=[1.0])]])
+    np.testing.assert_allclose(sol.x, [1e6, 0.0], rtol=1e-12, atol=1e-12)
+    assert sol.residuals == [0.0]
+
+
+def test_rows_of_norm_1e200_do_not_overflow(backend):
+    sol = hqp.CascadeQP(backend).solve([[hqp.Equality(np.full((1, 2), 1e200), [1.0])]])
+    np.testing.assert_allclose(sol.x, [5e-201, 5e-201], rtol=1e-12)
+
+
+def test_a_large_lower_bound_is_met_exactly_not_to_a_relative_tolerance(backend):
+    levels = [
+        [hqp.Inequality([[1.0, 0.0]], lower=[1e7], name="big")],
+        [hqp.Equality(np.eye(2), [0.0, 0.0], name="rest")],
+    ]
+    sol = hqp.CascadeQP(backend).solve(levels)
+    assert sol.residuals[0] <= 1e-10 and abs(sol.x[0] - 1e7) <= 1e-5
+
+
+def test_a_level_with_no_freedom_left_builds_no_qp(backend):
+    levels = [
+        [hqp.Equality(np.eye(2), [1.0, 2.0])],
+        [hqp.Inequality([[1.0, 1.0]], lower=[3.0 + 1e-15], upper=[4.0])],
+    ]
+    sol = hqp.CascadeQP(backend).solve(levels)
+    assert sol.status[1] == "locked" and sol.qp_calls == 0
+    np.testing.assert_allclose(sol.x, [1.0, 2.0])
+
+
+def test_solution_reports_active_sets_and_level_times(backend):
+    levels = [
+        [hqp.Inequality(np.eye(2), lower=[-np.inf, 0.5], upper=[0.2, np.inf], name="box")],
+        [hqp.Equality([[1.0, 1.0]], [0.0], name="sum")],
+    ]
+    sol = hqp.CascadeQP(backend).solve(levels)
+    assert len(sol.level_times) == 2 and all(t >= 0 for t in sol.level_times)
+    assert sol.active_sets[0].tolist() == [1] and sol.active_sets[1].size == 0

@@ -126,3 +126,18 @@ def test_cascade_reaches_the_known_lexls_answer(backend, path, reference):
         f"{backend}: ||w_k||^2 = {sol.residuals}, expected {want} (errors {errors})"
     )
     assert abs(sol.residuals[4] - README_VALUE) <= LEVEL_TOL * README_VALUE + 5e-7
+
+
+def test_the_plain_encoding_gives_the_same_answer(backend, problem, reference):
+    """One Inequality per objective, equality rows as lower == upper, "free" as ±1e12: the
+    way a new user writes the file down (issue #8) must give the same level optima."""
+    levels = [
+        [hqp.Inequality(lv.A, lower=lv.lower, upper=lv.upper, name=f"objective {k}")]
+        for k, lv in enumerate(problem.levels)
+    ]
+    assert any((lv.lower == lv.upper).any() for lv in problem.levels)
+    assert any((np.abs(lv.upper) >= BIG).any() for lv in problem.levels)
+    sol = hqp.CascadeQP(backend=backend).solve(levels)
+    want = [0.0, 0.0, 0.0, 0.0, reference[4]]
+    errors = [R.level_error(g, w) for g, w in zip(sol.residuals, want, strict=True)]
+    assert max(errors) <= LEVEL_TOL, f"{backend}: {sol.residuals} (fallbacks {sol.fallbacks})"
