@@ -10,8 +10,9 @@ Each level QP is solved by a textbook primal active-set method (Nocedal & Wright
 from the feasible point ``(x_prev, ŵ(x_prev))``: subproblems on the working set are solved by
 SVD null spaces and QR with column pivoting on rows sorted by decreasing norm. Rows are
 scaled to unit norm (``ŵ = w / ‖a‖``, weights ``‖a‖²`` in the objective). The answer of
-every level is then *certified* by :func:`level_certificate`: primal feasibility and KKT stationarity with sign-correct multipliers (NNLS). A case whose
-reference does not certify itself is not used to judge hqp (it is counted separately).
+every level is then *certified* by :func:`level_certificate`: primal feasibility and KKT
+stationarity with sign-correct multipliers (NNLS). A case whose reference does not certify
+itself is not used to judge hqp (it is counted separately).
 
 A level is ``(A, lower, upper)``; ``lower == upper`` marks an equality row.
 """
