@@ -168,14 +168,20 @@ def _stationarity_tol(p: LsiProblem, v, num: CascadeNumerics, d: np.ndarray) -> 
 
 
 def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num):
-    """Minimiser of the objective on ``{M_W u = beta}`` closest to the start ``v``."""
+    """A minimiser of the objective on ``{M_W u = beta}``, zero along every direction that
+    neither the objective nor the working rows see.
+
+    The start ``v`` only sizes the problem: keeping its components along such flat
+    directions would keep whatever a backend left there (ProxQP, unregularised, wanders to
+    1e8), and every later tolerance scales with ``‖ẏ‖``.
+    """
     n = v.size
     if W.size:
         MW = p.M[W]
-        v = v + np.linalg.lstsq(MW, beta - MW @ v, rcond=None)[0]
+        v = np.linalg.lstsq(MW, beta, rcond=None)[0]  # minimum-norm point of the working set
         Y = null_basis(MW, n, num.rank_tol)
     else:
-        Y = np.eye(n)
+        v, Y = np.zeros(n), np.eye(n)
     if Y.shape[1] == 0:
         return v
     u = graded_lstsq(p.E @ Y, p.f - p.E @ v, num.lstsq_rcond, float(np.linalg.norm(p.E)))
@@ -250,6 +256,17 @@ def no_gain(p: LsiProblem, v, target, num) -> bool:
     ) ** 2
     gain = p.objective(v) - p.objective(target)
     return gain <= num.lstsq_rcond * p.objective(v) + num.lstsq_rcond**2 * size
+
+
+def significant_gain(p: LsiProblem, v, better, num) -> bool:
+    """Does ``better`` improve on ``v`` by more than the cascade's accuracy (worth reporting)?
+    ``stationarity_tol`` relative, or the square of ``feasibility_tol`` times the data size."""
+    size = (
+        float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)
+        + float(np.linalg.norm(p.f))
+    ) ** 2
+    gain = p.objective(v) - p.objective(better)
+    return gain > num.stationarity_tol * p.objective(v) + num.feasibility_tol**2 * size
 
 
 def _wrong_sign_row(p: LsiProblem, v, W, side, num) -> int | None:

@@ -85,10 +85,12 @@ def solve_level_qp(p: LsiProblem, v0: np.ndarray, solver, level: int) -> LevelAn
             # active-set method, warm-started here, judges by the objective itself: it stops
             # at once at a true optimum and otherwise moves to one.
             better, ok_better = active_set.solve(p, v, num)
-            if ok_better and not active_set.no_gain(p, v, better, num):
+            if not ok_better:
+                return LevelAnswer(v, True, calls)
+            if active_set.significant_gain(p, v, better, num):
                 reason = f"{solver.backend} answer not optimal; improved by hqp active set"
                 return LevelAnswer(better, True, calls, reason)
-            return LevelAnswer(v, True, calls)
+            return LevelAnswer(better, True, calls)  # the same optimum, to round-off
         keep(v)
         reasons.append(f"{solver.backend} answer not certified optimal")
     except BackendError as exc:

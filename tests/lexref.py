@@ -107,11 +107,15 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
         # v minimises the subproblem too when the target does not improve on it (round-off)
         size = (np.linalg.norm(qp.F) * np.linalg.norm(v) + np.linalg.norm(qp.h)) ** 2
         if qp.obj(v) - qp.obj(target) <= 1e-13 * qp.obj(v) + 1e-26 * size:
-            g = qp.grad(v)
-            lam = np.linalg.lstsq(KW.T, g, rcond=None)[0] if W else np.zeros(0)
-            scale = STAT_RTOL * (
-                np.linalg.norm(qp.F.T @ (qp.F @ v)) + np.linalg.norm(qp.F.T @ qp.h)
-            )
+            c = _col_scale(qp.F)  # judge every variable on its own scale (Jacobi)
+            g = qp.grad(v) / c
+            if W:
+                Ks = KW.T / c[:, None]
+                Ks = Ks / np.maximum(np.linalg.norm(Ks, axis=0), 1e-300)
+                lam = np.linalg.lstsq(Ks, g, rcond=None)[0]
+            else:
+                lam = np.zeros(0)
+            scale = STAT_RTOL * _gscale(qp, v, c)
             bad = [
                 i
                 for i, li in zip(W, lam, strict=True)
@@ -138,8 +142,18 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
     return v
 
 
+def _col_scale(F):
+    """Column norms of F (1 where F has none): the Jacobi scaling of the variables."""
+    c = np.linalg.norm(F, axis=0) if F.size else np.ones(F.shape[1])
+    return np.where(c > 0, c, 1.0)
+
+
 def level_certificate(qp: _QP, v: np.ndarray) -> float:
-    """0 when v is feasible and KKT-stationary; else the relative defect (larger is worse)."""
+    """0 when v is feasible and KKT-stationary; else the relative defect (larger is worse).
+
+    Stationarity is judged in Jacobi-scaled variables, so that a variable whose objective
+    weight is 1e-12 of the others is judged on its own scale.
+    """
     y = qp.K @ v
     scale = np.linalg.norm(v) + 1e-14
     viol = np.maximum(qp.lo - y, 0) + np.maximum(y - qp.hi, 0)
@@ -148,22 +162,28 @@ def level_certificate(qp: _QP, v: np.ndarray) -> float:
     with np.errstate(invalid="ignore"):
         at_lo = np.isfinite(qp.lo) & (np.abs(y - qp.lo) <= tol)
         at_hi = np.isfinite(qp.hi) & (np.abs(y - qp.hi) <= tol)
-    B = np.hstack([qp.K[at_lo].T, -qp.K[at_hi].T])
-    g = qp.grad(v)
-    res = (
-        float(nnls(B, g, maxiter=100 * B.shape[1] + 100)[1])
-        if B.shape[1]
-        else float(np.linalg.norm(g))
-    )
-    # the gradient's own terms, plus the round-off of F v itself (~1e-14 ‖F‖‖v‖, n·eps)
-    f_norm = np.linalg.norm(qp.F, 2) if qp.F.size else 0.0
-    gscale = (
-        np.linalg.norm(qp.F.T @ (qp.F @ v))
-        + np.linalg.norm(qp.F.T @ qp.h)
-        + 1e-6 * f_norm**2 * np.linalg.norm(v)
+    c = _col_scale(qp.F)
+    B = np.hstack([qp.K[at_lo].T, -qp.K[at_hi].T]) / c[:, None]
+    g = qp.grad(v) / c
+    if B.shape[1]:
+        B = B / np.maximum(np.linalg.norm(B, axis=0), 1e-300)
+        res = float(nnls(B, g, maxiter=100 * B.shape[1] + 100)[1])
+    else:
+        res = float(np.linalg.norm(g))
+    return max(feas / FEAS_RTOL, res / _gscale(qp, v, c) / STAT_RTOL)
+
+
+def _gscale(qp: _QP, v, c) -> float:
+    """Scale of the (Jacobi-scaled) gradient: its own terms, plus the round-off of F v
+    itself (~1e-14 ‖F‖‖v‖, n·eps; ŵ carries round-off eps·‖x‖ times its weight c)."""
+    Fs = qp.F / c
+    f_norm = np.linalg.norm(Fs, 2) if Fs.size else 0.0
+    return float(
+        np.linalg.norm(Fs.T @ (Fs @ (c * v)))
+        + np.linalg.norm(Fs.T @ qp.h)
+        + 1e-6 * f_norm**2 * (np.linalg.norm(c * v) + c.max() * np.linalg.norm(v))
         + 1e-300
     )
-    return max(feas / FEAS_RTOL, res / gscale / STAT_RTOL)
 
 
 def solve(levels) -> LexRef:
