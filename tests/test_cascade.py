@@ -419,7 +419,7 @@ def test_numerics_are_passed_per_solver():
 def test_a_tiny_row_with_a_unit_bound_is_met_exactly(backend):
     sol = hqp.CascadeQP(backend).solve([[hqp.Inequality([[1e-6, 0.0]], lower=[1.0])]])
     np.testing.assert_allclose(sol.x, [1e6, 0.0], rtol=1e-12, atol=1e-12)
-    assert sol.residuals == [0.0]
+    assert sol.residuals[0] <= 1e-20  # round-off of x = 1e6
 
 
 def test_rows_of_norm_1e200_do_not_overflow(backend):
