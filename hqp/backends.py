@@ -23,8 +23,9 @@ BACKEND_SETTINGS: dict[str, dict] = {
     # hqp's own polish certifies it (see `polish`). OSQP's polishing stays off: OSQP 1.x
     # prints "Polishing not needed" on every solve without an active set whatever `verbose` says
     # (osqp/osqp#785), and its acceptance test can keep a worse polished point (osqp/osqp#790).
-    # 1e-9 is the tightest that still converges on the LexLS problem (bounds of 1e12) within
-    # the budget; per-level errors stay ~1e-8 relative there.
+    # 1e-9 is the tightest that still converges on the LexLS problem (bounds of 1e12); an
+    # iterate stopped by the 20 000-iteration budget is polished and certified by the cascade
+    # or replaced by its exact fallback (hqp.level_qp), so a larger budget only costs time.
     "osqp": {
         "eps_abs": 1e-9,
         "eps_rel": 1e-9,
@@ -35,7 +36,9 @@ BACKEND_SETTINGS: dict[str, dict] = {
     },
     # Proximal augmented Lagrangian: default eps_abs is 1e-3 in qpsolvers; 1e-10 still left x
     # ~2e-6 off on small well-posed level QPs, 1e-12 brings it to ~2e-7. (Its duality-gap
-    # criterion is tighter still, but with LexLS's 1e12 bounds it never closes.)
+    # criterion is tighter still, but with LexLS's 1e12 bounds it never closes.) 1 000
+    # iterations: past that ProxQP ran for tens of seconds on near-singular levels, and an
+    # unfinished answer is polished or replaced by the cascade's exact fallback anyway.
     "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 1_000, "backend": "dense"},
     # Dual active set (Goldfarb-Idnani): exact, no tolerance to set.
     "quadprog": {},
