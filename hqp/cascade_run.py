@@ -18,6 +18,7 @@ from .tasks import interval_residual
 
 #: A level QP whose answer leaves less than this fraction of its starting residual is posed
 #: again around the answer and solved once more (iterative refinement, see ``_level_qp``).
+#: 1: after any progress (1e-3 gave the same answers on the fuzz classes and no speed-up).
 REFINE_RATIO = 1.0
 
 
