@@ -118,6 +118,12 @@ def _drift(task, s, rng):
     return hqp.Inequality(J, task.lower, task.upper)
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="open: the reworked numpy reference's damped level QP (issue 8) differs from the kernel"
+    " and from the previous reference by up to 2.6e-3 relative on 7 of these 10 stacks, while"
+    " the kernel and the previous reference agree to 2e-8; undamped, all agree (tests above)",
+)
 def test_kernel_matches_the_reference_cascade_on_uvms_like_stacks_with_damping():
     for seed in range(10):
         levels = uvms_like_stack(seed)
