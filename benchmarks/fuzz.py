@@ -32,8 +32,8 @@ TESTS = Path(__file__).resolve().parents[1] / "tests"
 def _load():
     if str(TESTS) not in sys.path:
         sys.path.insert(0, str(TESTS))
-    import fuzz_cases
-    import lexref
+    import fuzz_cases  # type: ignore[import-not-found]  # tests/, on sys.path above
+    import lexref  # type: ignore[import-not-found]
 
     return fuzz_cases, lexref
 

@@ -49,7 +49,7 @@ def uvms_like_stack(seed: int = 0, n: int = 13, levels: int = 9) -> list[list[hq
         lambda: hqp.Equality(rows(6), rng.normal(size=6), name="velocity"),
         lambda: hqp.Equality(rows(2), rng.normal(size=2), name="extra"),
     ]
-    out = [
+    out: list[list[hqp.Task]] = [
         [hqp.Inequality(joint, -0.05 * np.ones(len(joint)), 0.05 * np.ones(len(joint)), "joint")]
     ]
     while len(out) < levels:
@@ -82,7 +82,7 @@ def warm_up() -> dict[str, float]:
 def time_stacks(stacks, repeats: int, methods=None) -> dict[str, np.ndarray]:
     """Per-method solve times (s) over ``stacks × repeats``, methods interleaved per stack."""
     methods = methods or _methods()
-    times = {name: [] for name in methods}
+    times: dict[str, list[float]] = {name: [] for name in methods}
     for levels in stacks:
         for name, solve in methods.items():
             solve(levels)  # warm start (a control loop sees the same structure every step)

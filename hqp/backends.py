@@ -164,13 +164,13 @@ def _solve_qpsolvers(P, q, M, lower, upper, backend, settings, level) -> np.ndar
     has_up, has_lo = np.isfinite(upper), np.isfinite(lower)
     G = np.vstack([M[has_up], -M[has_lo]])
     h = np.concatenate([upper[has_up], -lower[has_lo]])
-    if G.shape[0] == 0:
-        G = h = None
-    P_backend = P
+    G_arg = G if G.shape[0] else None  # no inequality rows: None, as qpsolvers expects
+    h_arg = h if G.shape[0] else None
+    P_arg = P
     if backend == "osqp":  # OSQP wants CSC matrices; converting here avoids a warning per solve
-        P_backend = sparse.csc_matrix(P)
-        G = None if G is None else sparse.csc_matrix(G)
-    problem = qpsolvers.Problem(P_backend, q, G, h)
+        P_arg = sparse.csc_matrix(P)
+        G_arg = None if G_arg is None else sparse.csc_matrix(G_arg)
+    problem = qpsolvers.Problem(P_arg, q, G_arg, h_arg)
     with warnings.catch_warnings():  # a failure is reported below, as a BackendError
         warnings.simplefilter("ignore")
         sol = qpsolvers.solve_problem(problem, solver=backend, **settings)

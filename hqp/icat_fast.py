@@ -52,7 +52,7 @@ class FastICAT(ICAT):
             Q, rho = self._solve(
                 J,
                 np.concatenate([t.activation for t in tasks]),
-                np.concatenate([t.reference for t in tasks]),  # type: ignore[attr-defined]
+                np.concatenate([t.reference for t in tasks]),
                 np.array(ptr, dtype=np.int64),
                 params,
                 self._damping,
@@ -65,8 +65,8 @@ class FastICAT(ICAT):
         y = J @ rho
         w = []
         for level, a, b in zip(levels, ptr[:-1], ptr[1:], strict=True):
-            lo = np.concatenate([t.lower for t in level])  # type: ignore[attr-defined]
-            up = np.concatenate([t.upper for t in level])  # type: ignore[attr-defined]
+            lo = np.concatenate([t.lower for t in level])
+            up = np.concatenate([t.upper for t in level])
             w.append(np.maximum(y[a:b] - up, 0.0) + np.minimum(y[a:b] - lo, 0.0))
         return Solution(
             x=rho,

@@ -75,11 +75,11 @@ def _level(path: Path, k: int, kind: int, rows: np.ndarray, n: int) -> list[Task
     eq = lo == up
     starts = np.flatnonzero(np.r_[True, eq[1:] != eq[:-1]])
     for a, b in zip(starts, np.r_[starts[1:], len(eq)], strict=True):
-        rows = slice(a, b)
+        run = slice(int(a), int(b))
         if eq[a]:
-            tasks.append(Equality(J[rows], lo[rows], name=f"objective {k} rows {a + 1}-{b}"))
+            tasks.append(Equality(J[run], lo[run], name=f"objective {k} rows {a + 1}-{b}"))
         else:
             tasks.append(
-                Inequality(J[rows], lo[rows], up[rows], name=f"objective {k} rows {a + 1}-{b}")
+                Inequality(J[run], lo[run], up[run], name=f"objective {k} rows {a + 1}-{b}")
             )
     return tasks

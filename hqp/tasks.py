@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -125,6 +126,15 @@ class Task:
     activation: np.ndarray | None = None
     icat: tuple[float, float, float] = DEFAULT_ICAT_PARAMS
 
+    if TYPE_CHECKING:  # what every concrete task (Equality, Inequality) provides
+
+        @property
+        def lower(self) -> np.ndarray: ...
+        @property
+        def upper(self) -> np.ndarray: ...
+        @property
+        def reference(self) -> np.ndarray: ...
+
     @property
     def m(self) -> int:
         """Number of rows."""
@@ -145,7 +155,7 @@ class Task:
 class Equality(Task):
     """``J ẏ = target``; iCAT tracks ``target`` with the task's activation."""
 
-    target: np.ndarray = field(default=None)
+    target: np.ndarray = field(default=None)  # type: ignore[arg-type]  # set by __init__
 
     def __init__(
         self, J, target, name: str = "equality", activation=None, icat=DEFAULT_ICAT_PARAMS
@@ -196,9 +206,10 @@ class Inequality(Task):
     of ``[lower, upper]`` nearest to zero, which is zero whenever the interval contains it.
     """
 
-    lower: np.ndarray = field(default=None)
-    upper: np.ndarray = field(default=None)
-    reference: np.ndarray = field(default=None)
+    # set by __init__ (init=False): the None defaults never survive construction
+    lower: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    upper: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    reference: np.ndarray = field(default=None)  # type: ignore[arg-type]
 
     def __init__(
         self,

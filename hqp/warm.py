@@ -56,8 +56,8 @@ def stack_rows(levels: Sequence[Level]):
         tasks.extend(level)
         ptr.append(ptr[-1] + sum(t.J.shape[0] for t in level))
     J = np.concatenate([t.J for t in tasks])
-    lo = np.concatenate([t.lower for t in tasks])  # type: ignore[attr-defined]
-    up = np.concatenate([t.upper for t in tasks])  # type: ignore[attr-defined]
+    lo = np.concatenate([t.lower for t in tasks])
+    up = np.concatenate([t.upper for t in tasks])
     eq = np.repeat(
         np.array([isinstance(t, Equality) for t in tasks], dtype=np.uint8),
         [t.J.shape[0] for t in tasks],
@@ -95,8 +95,8 @@ class KernelCascade:
         key = (n, tuple(sizes), tuple((t.J.shape[0], isinstance(t, Equality)) for t in tasks))
         eq, ptr, side, gside, status, warm = self._structure(key, levels)
         J = np.concatenate([t.J for t in tasks])
-        lo = np.concatenate([t.lower for t in tasks])  # type: ignore[attr-defined]
-        up = np.concatenate([t.upper for t in tasks])  # type: ignore[attr-defined]
+        lo = np.concatenate([t.lower for t in tasks])
+        up = np.concatenate([t.upper for t in tasks])
         x = np.empty(n)
         w = np.empty(lo.size)
         try:

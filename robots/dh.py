@@ -144,8 +144,8 @@ MATERIALS_XML = (
 
 def dh_chain_xml(
     rows: Sequence[DHRow],
-    lower: Sequence[float],
-    upper: Sequence[float],
+    lower: Sequence[float] | np.ndarray,
+    upper: Sequence[float] | np.ndarray,
     *,
     prefix: str = "arm_",
     base_link: str | None = None,
@@ -209,8 +209,8 @@ def dh_chain_xml(
 
 def dh_to_urdf(
     rows: Sequence[DHRow],
-    lower: Sequence[float],
-    upper: Sequence[float],
+    lower: Sequence[float] | np.ndarray,
+    upper: Sequence[float] | np.ndarray,
     *,
     name: str = "dh_arm",
     **chain_options,

@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,9 @@ import hqp
 from . import spec
 from .report import summarize, write_trajectory_csv
 
+if TYPE_CHECKING:
+    from .simulator import Trajectory
+
 
 @dataclass
 class RunResult:
@@ -33,7 +37,7 @@ class RunResult:
 
     scenario: spec.Scenario
     solver: str
-    trajectory: object  # hqp.scenarios.simulator.Trajectory
+    trajectory: Trajectory
     summary: dict
     wall_time: float  # s
 
@@ -49,7 +53,7 @@ class RunResult:
 
     def column(self, name: str) -> np.ndarray:
         """One logged column (docs/running.md lists them), one entry per control step."""
-        columns = self.trajectory.columns  # type: ignore[attr-defined]
+        columns = self.trajectory.columns
         if name not in columns:
             raise hqp.ConfigurationError(
                 f"no column {name!r}; columns: {', '.join(sorted(columns))}"

@@ -87,7 +87,8 @@ class Mission:
         """iCAT view: the levels of the old ∪ new action, each task with its ``a_p``."""
         s = self.blend(t)
         new = set(self.action.tasks)
-        old = set(self.actions[self.previous].tasks) if self.in_transition(t) else set()
+        previous = self.previous if self.in_transition(t) else None
+        old = set(self.actions[previous].tasks) if previous is not None else set()
         result = []
         for level in self.hierarchy:
             row = []

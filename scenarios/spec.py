@@ -267,7 +267,7 @@ def _hierarchy(err, spec, tasks) -> list[list[str]]:
 def _actions(err, spec, tasks) -> list[Action]:
     if not isinstance(spec, list) or not spec:
         raise err("actions", "must be a non-empty list")
-    actions = []
+    actions: list[Action] = []
     for i, entry in enumerate(spec):
         key = f"actions[{i}]"
         if not isinstance(entry, dict) or "name" not in entry or "tasks" not in entry:

@@ -20,6 +20,12 @@ KNOWN_LONG = {
     "robots/model.py:__init__",  # issue 9
     "scenarios/tasks.py",  # issue 11
     "benchmarks/runner.py:run_bench",  # issue 13
+    # numba kernels (issue 9): nopython code takes arrays, not objects, so each compiled path
+    # spells out its arguments and work arrays; split further, it would copy them per call
+    "hqp/_kernel.py:_solve_level",
+    "hqp/_kernel.py:solve",
+    "hqp/_active_set.py:_primal_active_set",
+    "hqp/_linalg.py:pivoted_qr",
 }
 KNOWN_CYCLES: set[frozenset[str]] = {
     frozenset({"hqp.robots.model", "hqp.robots.kinematics"}),  # issue 9
@@ -36,10 +42,15 @@ def _modules() -> dict[str, Path]:
 
 
 def _imports(name: str, path: Path, known: set[str]) -> set[str]:
-    """Modules of the package that ``name`` imports (top level or inside functions)."""
+    """Modules of the package that ``name`` imports (top level or inside functions; not the
+    ``if TYPE_CHECKING:`` blocks, which only the type checker reads)."""
     package = name if path.stem == "__init__" else name.rpartition(".")[0]
     found = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):  # drop the type checker's imports before walking
+        if isinstance(node, ast.If) and ast.unparse(node.test).endswith("TYPE_CHECKING"):
+            node.body = []
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
