@@ -1,17 +1,19 @@
 """The benchmark harness: every scenario × solver, metrics, optimality, timing, outputs.
 
-:func:`run_bench` validates everything first (an unknown scenario or solver raises an
-:class:`hqp.HqpError` subclass before anything runs), then for each scenario and each solver:
-
-1. a short warm-up run (imports, caches; discarded), then the timed run with every step kept;
-2. the run's metrics (:mod:`benchmarks.metrics`) and its per-level optimality gaps at every
-   ``opt_every``-th step outside transitions (:mod:`benchmarks.optimality`);
-3. after the scenario, the side-by-side figure of iCAT and the best cascade backend.
+:func:`run_bench` validates everything first (an unknown scenario or solver, a bad number, an
+unusable output folder or an unreachable ``--scheduler`` raises an :class:`hqp.HqpError`
+subclass before anything runs), then runs every (scenario, solver) pair as an independent task
+(:mod:`benchmarks.pairs`: warm-up, timed run, metrics, optimality) on the chosen executor
+(:mod:`benchmarks.parallel`: in process, ``--jobs N`` local processes, or a Dask cluster).
+Each finished pair is stored at once (:mod:`benchmarks.store`), so ``--resume`` skips what an
+interrupted benchmark already finished; when every solver of a scenario is done, the side-by-side
+figure of iCAT and the best cascade backend is drawn.
 
 Then, on stacks sampled from the largest exercise hierarchy, the per-level time breakdown and
 DAQP's hierarchical mode (:mod:`benchmarks.timing`), and finally ``results.csv`` (one tidy row
 per scenario × solver), ``optimality.csv`` (one row per scenario × solver × level),
-``summary.json`` and ``report.md`` with its figures.
+``summary.json`` and ``report.md`` with its figures. Rows come out in scenario × solver order
+whatever order the runs finished in.
 """
 
 from __future__ import annotations
@@ -19,22 +21,26 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import shlex
 import sys
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from hqp.scenarios import spec
 
-from . import machine, metrics, optimality, solvers, timing
+from . import machine, optimality, parallel, solvers, store, timing
+from .pairs import WARMUP_S, PairOutcome, PairTask, Record, run_pair
+from .progress import progress_bar
+
+__all__ = ["WARMUP_S", "Record", "BenchResult", "run_bench", "resolve_scenarios"]
 
 #: Optimality sampling stride (every k-th step) in --quick and in full mode.
 QUICK_OPT_EVERY = 10
 FULL_OPT_EVERY = 1
-#: Simulated seconds of the discarded warm-up run of each (scenario, solver).
-WARMUP_S = 0.05
 #: Stacks sampled from the largest exercise for the time breakdown (quick / full).
 QUICK_STACKS = 60
 FULL_STACKS = 300
@@ -95,17 +101,6 @@ BASE_COLUMNS = [
 DYNAMIC_PREFIXES = ("crit_", "pass_", "t_done_", "final_e_", "gap_")
 
 
-@dataclass
-class Record:
-    """One (scenario, solver) run: its tidy row, per-level gaps and per-step times."""
-
-    scenario: str
-    solver: str
-    row: dict
-    per_level: list[dict] = field(default_factory=list)
-    step_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    solve_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
-
 
 @dataclass
 class BenchResult:
@@ -126,6 +121,8 @@ class BenchResult:
     agreement: dict = field(default_factory=dict)
     comparison_figures: dict = field(default_factory=dict)
     wall_s: float = 0.0
+    executor: str = ""  # where the runs ran (parallel.*.description)
+    resumed: int = 0  # pairs taken from the store instead of run
 
     @property
     def rows(self) -> list[dict]:
@@ -165,8 +162,22 @@ def resolve_scenarios(names) -> tuple[list, dict[str, str]]:
     return loaded, broken
 
 
+def check_out_dir(out, option: str = "--out") -> Path:
+    """``out`` as a writable folder (created if missing), or :class:`BenchError`."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise solvers.BenchError(f"{option} {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise solvers.BenchError(f"{option} {path}: cannot create the folder ({exc})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise solvers.BenchError(f"{option} {path}: folder is not writable")
+    return path
+
+
 def reproduce_command(out, scenarios=None, solver_names=None, quick=False, opt_every=None,
-                      duration=None, plots=True) -> str:  # fmt: skip
+                      duration=None, plots=True, jobs=1) -> str:  # fmt: skip
     parts = ["hqp", "bench"]
     if quick:
         parts.append("--quick")
@@ -180,6 +191,8 @@ def reproduce_command(out, scenarios=None, solver_names=None, quick=False, opt_e
         parts += ["--duration", f"{duration:g}"]
     if not plots:
         parts.append("--no-plots")
+    if jobs > 1:
+        parts += ["--jobs", str(jobs)]
     parts += ["--out", str(out)]
     return shlex.join(parts)
 
@@ -195,8 +208,15 @@ def run_bench(
     progress: bool = True,
     stacks: int | None = None,
     log: bool = False,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    resume: bool = False,
 ) -> BenchResult:
-    """Run the benchmark and write its outputs into ``out``; see the module docstring."""
+    """Run the benchmark and write its outputs into ``out``; see the module docstring.
+
+    ``jobs`` local worker processes (or the Dask cluster at ``scheduler``) run the pairs;
+    ``resume`` takes the pairs already stored in ``out`` by a benchmark of the same settings.
+    """
     start = time.perf_counter()
     scenario_list, broken = resolve_scenarios(scenarios)
     selection = solvers.select(solver_names)
@@ -205,10 +225,33 @@ def run_bench(
     every = int(opt_every) if opt_every else (QUICK_OPT_EVERY if quick else FULL_OPT_EVERY)
     if every < 1:
         raise solvers.BenchError(f"--opt-every must be ≥ 1, got {opt_every}")
+    jobs = parallel.validate_jobs(jobs)
     n_stacks = stacks if stacks is not None else (QUICK_STACKS if quick else FULL_STACKS)
-    out = Path(out)
+    out = check_out_dir(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
-    command = reproduce_command(out, scenarios, solver_names, quick, opt_every, duration, plots)
+
+    def horizon(sc) -> float:
+        if duration is not None:
+            return float(duration)
+        return float(sc.quick_duration if quick else sc.duration)
+
+    stack_source = next((s for s in selection.solvers if solvers.is_cascade(s)), None)
+    stack_source = stack_source or selection.solvers[0]
+    tasks = [
+        PairTask(sc, name, horizon(sc), quick, every, n_stacks if name == stack_source else 0)
+        for sc in scenario_list
+        for name in selection.solvers
+    ]
+    settings = _settings(quick, every, n_stacks, tasks, stack_source)
+    stored = _resume(out, settings, tasks) if resume else {}
+    executor = parallel.make_executor(jobs, scheduler)  # connects to the scheduler: may raise
+    if not resume:
+        store.clear(out)
+    store.write_manifest(out, settings)
+    shown_jobs = 1 if scheduler else jobs
+    command = reproduce_command(
+        out, scenarios, solver_names, quick, opt_every, duration, plots, shown_jobs
+    )
     result = BenchResult(
         out=out,
         command=command,
@@ -221,172 +264,145 @@ def run_bench(
         machine_start=machine.info(),
         load_end="",
         opt_every=every,
+        executor=executor.description,
+        resumed=len(stored),
     )
-
-    def horizon(sc) -> float:
-        if duration is not None:
-            return float(duration)
-        return float(sc.quick_duration if quick else sc.duration)
-
-    total = sum(int(round(horizon(sc) / sc.dt)) * len(selection.solvers) for sc in scenario_list)
-    bar = _progress_bar(total, progress, log_lines=log)
-    largest = {"rows": -1, "levels": -1}
-    stack_source = next((s for s in selection.solvers if solvers.is_cascade(s)), None)
-    stack_source = stack_source or selection.solvers[0]
-    try:
-        for sc in scenario_list:
-            trajs = {}
-            for name in selection.solvers:
-                bar.set_postfix_str(f"{sc.name} · {name}", refresh=False)
-                record, traj = _run_one(sc, name, horizon(sc), quick, every, bar)
-                result.records.append(record)
-                if getattr(bar, "lines", False):
-                    n_done = len(result.records)
-                    n_all = len(scenario_list) * len(selection.solvers)
-                    status = record.row["error"] or (
-                        "pass" if record.row.get("success") else "fail"
-                    )
-                    elapsed = time.perf_counter() - start
-                    print(
-                        f"[{n_done}/{n_all}] {sc.name} · {name}: {status} "
-                        f"({record.row['wall_s']:.1f} s, {elapsed:.0f} s total)",
-                        file=sys.stderr,
-                        flush=True,
-                    )
-                if traj is None:
-                    continue
-                size = (record.row["hierarchy_rows"], record.row["hierarchy_levels"])
-                if name == stack_source and size > (largest["rows"], largest["levels"]):
-                    largest = {
-                        "scenario": sc.name,
-                        "rows": size[0],
-                        "levels": size[1],
-                        "stacks": _sample_stacks(traj, sc, n_stacks),
-                        "source": name,
-                    }
-                traj.steps = []  # keep the columns only (figures); free the per-step records
-                trajs[name] = traj
-            if plots and trajs:
-                path = _comparison_figure(sc, trajs, result)
-                if path is not None:
-                    result.comparison_figures[sc.name] = path
-            del trajs
-    finally:
-        bar.close()
-
-    stacks_largest = largest.pop("stacks", [])
-    result.largest = largest
+    outcomes = _execute(result, tasks, stored, executor, plots, progress, log, start)
+    result.records = [outcomes[(t.scenario.name, t.solver)].record for t in tasks]
+    stacks_largest = _largest(result, tasks, outcomes, stack_source)
     if stacks_largest:
-        sc_largest = next(s for s in scenario_list if s.name == largest["scenario"])
+        sc_largest = next(s for s in scenario_list if s.name == result.largest["scenario"])
         _, ref = solvers.reference_for("icat")
-        result.breakdown = timing.breakdown(
-            stacks_largest, selection.solvers, solvers.make, sc_largest
-        )
-        result.daqp = timing.daqp_yardstick(stacks_largest, ref)
-        _, ref_b = solvers.reference_for("cascade:quadprog")
-        if ref is not None and ref_b is not None and ref.backend != ref_b.backend:
-            result.agreement = optimality.reference_agreement(stacks_largest, ref, ref_b)
-            result.agreement["pair"] = f"cascade:{ref.backend} vs cascade:{ref_b.backend}"
+        with parallel.single_threaded_blas():
+            result.breakdown = timing.breakdown(
+                stacks_largest, selection.solvers, solvers.make, sc_largest
+            )
+            result.daqp = timing.daqp_yardstick(stacks_largest, ref)
+            _, ref_b = solvers.reference_for("cascade:quadprog")
+            if ref is not None and ref_b is not None and ref.backend != ref_b.backend:
+                result.agreement = optimality.reference_agreement(stacks_largest, ref, ref_b)
+                result.agreement["pair"] = f"cascade:{ref.backend} vs cascade:{ref_b.backend}"
     result.load_end = machine.load_average()
     result.wall_s = time.perf_counter() - start
     write_outputs(result, plots=plots)
     return result
 
 
-def _progress_bar(total: int, enabled: bool, log_lines: bool = False):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # tqdm is a dependency, but a missing bar must not stop a benchmark
-        enabled = False
-    if not enabled:
-        bar = _NoBar()
-        bar.lines = log_lines
-        return bar
-    return tqdm(
-        total=total, unit="step", desc="hqp bench", file=sys.stderr, mininterval=0.5, smoothing=0.1
-    )
-
-
-class _NoBar:
-    """No bar (not a terminal, or disabled): the runner prints one line per finished run."""
-
-    lines = True
-
-    def update(self, n=1):
-        pass
-
-    def set_postfix_str(self, *args, **kwargs):
-        pass
-
-    def close(self):
-        pass
-
-
-def _run_one(sc, name, horizon, quick, every, bar):
-    """Run one (scenario, solver); return its :class:`Record` and trajectory (None on error)."""
-    from hqp.scenarios.simulator import Simulation
-
-    base = {
-        "scenario": sc.name,
-        "solver": name,
-        "method": "icat" if name == "icat" else "cascade",
-        "backend": solvers.backend_of(name) or "",
-        "mode": "quick" if quick else "full",
-        "horizon_s": horizon,
-        "error": "",
+def _settings(quick, every, n_stacks, tasks, stack_source) -> dict:
+    """What a stored pair's numbers depend on (checked by ``--resume``) and what a report
+    rebuild needs to find the scenarios again."""
+    return {
+        "kind": "bench",
+        "quick": quick,
+        "opt_every": every,
+        "n_stacks": n_stacks,
+        "stack_source": stack_source,
+        "horizons": {t.scenario.name: t.horizon for t in tasks},
+        "scenarios": {t.scenario.name: str(t.scenario.path) for t in tasks},
+        "solvers": list(dict.fromkeys(t.solver for t in tasks)),
     }
-    n_steps = int(round(horizon / sc.dt))
+
+
+def _resume(out, settings: dict, tasks: list[PairTask]) -> dict:
+    """The stored outcomes of ``tasks`` (without trajectories), after checking the settings."""
+    old = store.read_manifest(out)
+    if old is None:
+        return {}
+    for key in ("kind", "quick", "opt_every", "n_stacks", "stack_source"):
+        if old.get(key) != settings[key]:
+            raise solvers.BenchError(
+                f"--resume: {out} holds runs made with {key} = {old.get(key)!r}, this run has "
+                f"{settings[key]!r}; use the same options or another --out"
+            )
+    old_h = old.get("horizons", {})
+    for name, h in settings["horizons"].items():
+        if name in old_h and old_h[name] != h:
+            raise solvers.BenchError(
+                f"--resume: {out} holds {name} runs of horizon {old_h[name]} s, this run asks "
+                f"{h} s; use the same --quick/--duration or another --out"
+            )
+    found = {}
+    for t in tasks:
+        outcome = store.load(out, t.scenario.name, t.solver, trajectory=False)
+        if outcome is not None:
+            found[(t.scenario.name, t.solver)] = outcome
+    return found
+
+
+def _execute(result, tasks, stored, executor, plots, progress, log, start) -> dict:
+    """Run the pairs not in ``stored``; store each as it finishes; draw each scenario's figure
+    when its last solver finishes. Returns every outcome by (scenario, solver)."""
+    outcomes = dict(stored)
+    todo = [t for t in tasks if (t.scenario.name, t.solver) not in stored]
+    if not executor.in_process:  # longest first: the last runs to finish are the short ones
+        todo.sort(key=lambda t: -t.n_steps)
+    per_scenario = {sc.name: len(result.solvers) for sc in result.scenarios}
+    remaining = dict(per_scenario)
+    for key in stored:
+        remaining[key[0]] -= 1
+    bar = progress_bar(sum(t.n_steps for t in tasks), progress, "hqp bench", "step", log)
+    bar.update(sum(t.n_steps for t in tasks if (t.scenario.name, t.solver) in stored))
+
+    def finished(i: int, outcome: PairOutcome) -> None:
+        task, rec = todo[i], outcome.record
+        store.save(result.out, outcome)
+        outcome.trajectory = None  # on disk now; figures read it back
+        outcomes[(rec.scenario, rec.solver)] = outcome
+        if not executor.in_process:
+            bar.update(task.n_steps)
+        bar.set_postfix_str(f"{rec.scenario} · {rec.solver}", refresh=False)
+        if getattr(bar, "lines", False):
+            status = rec.row["error"] or ("pass" if rec.row.get("success") else "fail")
+            print(
+                f"[{len(outcomes)}/{len(tasks)}] {rec.scenario} · {rec.solver}: {status} "
+                f"({rec.row['wall_s']:.1f} s, {time.perf_counter() - start:.0f} s total)",
+                file=sys.stderr,
+                flush=True,
+            )
+        remaining[rec.scenario] -= 1
+        if remaining[rec.scenario] == 0:
+            _scenario_done(result, task.scenario, outcomes, plots)
+
+    for sc in result.scenarios:  # scenarios finished entirely before a resume
+        if remaining[sc.name] == 0:
+            _scenario_done(result, sc, outcomes, plots)
+    fn = partial(run_pair, tick=bar.update) if executor.in_process else run_pair
     try:
-        Simulation(sc, solvers.make(name)).run(min(WARMUP_S, horizon))
-    except Exception:  # the timed run reports the problem
-        pass
-    done = 0
-
-    def tick(n=1):
-        nonlocal done
-        done += n
-        bar.update(n)
-
-    wall_start = time.perf_counter()
-    try:
-        sim = Simulation(sc, solvers.make(name))
-        traj = sim.run(horizon, keep_steps=True, progress=tick)
-    except Exception as exc:  # a failing solver is a result, not a crash
-        bar.update(max(0, n_steps - done))
-        row = {**base, "error": f"{type(exc).__name__}: {exc}", "success": False}
-        row["failed_at_s"] = done * sc.dt  # the step that raised
-        row["wall_s"] = time.perf_counter() - wall_start
-        return Record(sc.name, name, row), None
-    bar.update(max(0, n_steps - done))  # the mission may end before the horizon
-    wall = time.perf_counter() - wall_start
-    row = {**base, **metrics.run_metrics(traj, sc)}
-    row["hierarchy_rows"], row["hierarchy_levels"] = metrics.hierarchy_size(traj.steps)
-    bar.set_postfix_str(f"{sc.name} · {name} · optimality", refresh=False)
-    references = [solver for _, solver in solvers.references_for(name)]
-    opt_summary, per_level = optimality.evaluate_run(traj, sc, references, every)
-    row.update(opt_summary)
-    row["wall_s"] = wall
-    for p in per_level:
-        p.update(scenario=sc.name, solver=name)
-    record = Record(
-        sc.name,
-        name,
-        row,
-        per_level,
-        np.asarray(traj.columns["step_time"], dtype=float).copy(),
-        np.asarray(traj.columns["solve_time"], dtype=float).copy(),
-    )
-    return record, traj
+        parallel.run_ordered(executor, fn, todo, finished)
+    finally:
+        bar.close()
+        executor.close()
+    return outcomes
 
 
-def _sample_stacks(traj, sc, n: int) -> list:
-    """Up to ``n`` defining hierarchies, evenly spaced over the steps outside transitions."""
-    mask = metrics.transition_mask(traj, sc)[: len(traj.steps)]
-    candidates = np.flatnonzero(~mask)
-    if candidates.size == 0 or n <= 0:
-        return []
-    pick = candidates[np.unique(np.linspace(0, candidates.size - 1, n).astype(int))]
-    return [traj.steps[int(i)].levels for i in pick if traj.steps[int(i)].levels]
+def _scenario_done(result, sc, outcomes, plots) -> None:
+    """Draw the scenario's comparison figure; drop the stored trajectories it does not use."""
+    records = [outcomes[(sc.name, s)].record for s in result.solvers]
+    path, used = comparison_figure(result.out, sc, records, plots)
+    if path is not None:
+        result.comparison_figures[sc.name] = path
+    for name in result.solvers:
+        if name not in used:
+            store.drop_trajectory(result.out, sc.name, name)
+
+
+def _largest(result, tasks, outcomes, stack_source) -> list:
+    """Pick the largest hierarchy of the ``stack_source`` runs (first in run order on ties);
+    set ``result.largest`` and return its sampled stacks."""
+    largest = {"rows": -1, "levels": -1}
+    stacks: list = []
+    for t in tasks:
+        outcome = outcomes[(t.scenario.name, t.solver)]
+        row = outcome.record.row
+        if t.solver != stack_source or row.get("error") or "hierarchy_rows" not in row:
+            continue
+        size = (row["hierarchy_rows"], row["hierarchy_levels"])
+        if size > (largest["rows"], largest["levels"]):
+            largest = {"scenario": t.scenario.name, "rows": size[0], "levels": size[1],
+                       "source": t.solver}  # fmt: skip
+            stacks = outcome.stacks
+    result.largest = largest
+    return stacks
 
 
 def best_cascade(records: list[Record], scenario: str) -> str | None:
@@ -402,23 +418,33 @@ def best_cascade(records: list[Record], scenario: str) -> str | None:
     return rows[0]["solver"]
 
 
-def _comparison_figure(sc, trajs, result):
+def figure_pair(records: list[Record], scenario: str) -> list[str]:
+    """The solvers of ``scenario``'s comparison figure: iCAT and the best cascade (else the
+    first two that ran)."""
+    ran = [r.solver for r in records if r.scenario == scenario and not r.row["error"]]
+    pair = [s for s in ("icat", best_cascade(records, scenario)) if s in ran]
+    return pair or ran[:2]
+
+
+def comparison_figure(out, sc, records: list[Record], plots: bool = True):
+    """Draw ``figures/compare_<scenario>.png`` from the stored trajectories; return the path
+    (None when not drawn) and the solvers it shows."""
+    used = figure_pair(records, sc.name)
+    if not plots or not used:
+        return None, used
     from hqp.scenarios.plots import plot_comparison, slug
 
-    pair = {}
-    if "icat" in trajs:
-        pair["icat"] = trajs["icat"]
-    best = best_cascade(result.records, sc.name)
-    if best in trajs:
-        pair[best] = trajs[best]
-    if not pair:
-        pair = dict(list(trajs.items())[:2])
-    path = result.out / "figures" / f"compare_{slug(sc.name)}.png"
+    trajs = {}
+    for name in used:
+        outcome = store.load(out, sc.name, name, trajectory=True)
+        if outcome is not None and outcome.trajectory is not None:
+            trajs[name] = outcome.trajectory
+    path = Path(out) / "figures" / f"compare_{slug(sc.name)}.png"
     try:
-        return plot_comparison(pair, sc, path)
+        return plot_comparison(trajs, sc, path), used
     except Exception as exc:  # a figure must never cost the numbers
         print(f"hqp bench: figure for {sc.name} failed: {exc}", file=sys.stderr)
-        return None
+        return None, used
 
 
 # -- outputs --------------------------------------------------------------------------------------
@@ -472,6 +498,7 @@ def write_outputs(result: BenchResult, plots: bool = True) -> None:
         "command": result.command,
         "mode": "quick" if result.quick else "full",
         "wall_s": result.wall_s,
+        "executor": result.executor,
         "solvers": result.solvers,
         "skipped_backends": result.skipped_backends,
         "skipped_scenarios": result.skipped_scenarios,

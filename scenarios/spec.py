@@ -35,6 +35,7 @@ OPTIONAL = (
     "coordination",
     "integration",
     "plots",
+    "sweep",  # Monte-Carlo variations for `hqp sweep`, validated by hqp.bench.sampling
 )
 
 
@@ -76,6 +77,7 @@ class Scenario:
     title: str = ""
     description: str = ""
     plots: dict = field(default_factory=dict)
+    sweep: dict = field(default_factory=dict)
 
 
 def scenario_names() -> list[str]:
@@ -138,6 +140,7 @@ def parse(data, path: Path) -> Scenario:
         title=str(data.get("title", "")),
         description=str(data.get("description", "")),
         plots=data.get("plots") or {},
+        sweep=data.get("sweep") or {},
     )
 
 

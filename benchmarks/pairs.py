@@ -1,0 +1,136 @@
+"""One benchmark run — a (scenario, solver) pair — as a self-contained, picklable task.
+
+:func:`run_pair` is what every executor of :mod:`benchmarks.parallel` calls: it depends on its
+:class:`PairTask` only, so the row and the trajectory are the same whichever process, machine
+or order runs it (apart from the measured times). It does what the benchmark asks of each pair:
+
+1. a short warm-up run (imports, caches; discarded), then the timed run with every step kept;
+2. the run's metrics (:mod:`benchmarks.metrics`) and its per-level optimality gaps at every
+   ``every``-th step outside transitions (:mod:`benchmarks.optimality`);
+3. for the solver whose hierarchies feed the time breakdown, up to ``n_stacks`` sampled stacks.
+
+The trajectory comes back with its columns only (the per-step solver records stay in the
+worker: they are large and only the stacks sampled from them are needed).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import metrics, optimality, solvers
+from .parallel import single_threaded_blas
+
+#: Simulated seconds of the discarded warm-up run of each (scenario, solver).
+WARMUP_S = 0.05
+
+
+@dataclass
+class Record:
+    """One (scenario, solver) run: its tidy row, per-level gaps and per-step times."""
+
+    scenario: str
+    solver: str
+    row: dict
+    per_level: list[dict] = field(default_factory=list)
+    step_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    solve_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+@dataclass
+class PairTask:
+    """Everything one run needs: the scenario object, the solver name and the settings."""
+
+    scenario: object  # hqp.scenarios.spec.Scenario
+    solver: str
+    horizon: float  # simulated seconds
+    quick: bool
+    every: int  # optimality stride
+    n_stacks: int = 0  # stacks to sample for the time breakdown (0: none)
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.horizon / self.scenario.dt))
+
+
+@dataclass
+class PairOutcome:
+    """What a run sends back: the record, the trajectory columns (None on error), stacks."""
+
+    record: Record
+    trajectory: object | None = None  # scenarios.simulator.Trajectory with steps == []
+    stacks: list = field(default_factory=list)
+
+
+def run_pair(task: PairTask, tick=None) -> PairOutcome:
+    """Run one pair; ``tick(n)`` (in-process only) reports simulated steps as they happen."""
+    with single_threaded_blas():
+        return _run(task, tick or (lambda n=1: None))
+
+
+def _run(task: PairTask, tick) -> PairOutcome:
+    from hqp.scenarios.simulator import Simulation
+
+    sc, name = task.scenario, task.solver
+    base = {
+        "scenario": sc.name,
+        "solver": name,
+        "method": "icat" if name == "icat" else "cascade",
+        "backend": solvers.backend_of(name) or "",
+        "mode": "quick" if task.quick else "full",
+        "horizon_s": task.horizon,
+        "error": "",
+    }
+    try:
+        Simulation(sc, solvers.make(name)).run(min(WARMUP_S, task.horizon))
+    except Exception:  # the timed run reports the problem
+        pass
+    done = 0
+
+    def count(n=1):
+        nonlocal done
+        done += n
+        tick(n)
+
+    wall_start = time.perf_counter()
+    try:
+        traj = Simulation(sc, solvers.make(name)).run(task.horizon, keep_steps=True, progress=count)
+    except Exception as exc:  # a failing solver is a result, not a crash
+        tick(max(0, task.n_steps - done))
+        row = {**base, "error": f"{type(exc).__name__}: {exc}", "success": False}
+        row["failed_at_s"] = done * sc.dt  # the step that raised
+        row["wall_s"] = time.perf_counter() - wall_start
+        return PairOutcome(Record(sc.name, name, row))
+    tick(max(0, task.n_steps - done))  # the mission may end before the horizon
+    wall = time.perf_counter() - wall_start
+    row = {**base, **metrics.run_metrics(traj, sc)}
+    row["hierarchy_rows"], row["hierarchy_levels"] = metrics.hierarchy_size(traj.steps)
+    references = [solver for _, solver in solvers.references_for(name)]
+    opt_summary, per_level = optimality.evaluate_run(traj, sc, references, task.every)
+    row.update(opt_summary)
+    row["wall_s"] = wall
+    for p in per_level:
+        p.update(scenario=sc.name, solver=name)
+    record = Record(
+        sc.name,
+        name,
+        row,
+        per_level,
+        np.asarray(traj.columns["step_time"], dtype=float).copy(),
+        np.asarray(traj.columns["solve_time"], dtype=float).copy(),
+    )
+    stacks = sample_stacks(traj, sc, task.n_stacks) if task.n_stacks else []
+    traj.steps = []  # keep the columns only (figures); free the per-step records
+    return PairOutcome(record, traj, stacks)
+
+
+def sample_stacks(traj, sc, n: int) -> list:
+    """Up to ``n`` defining hierarchies, evenly spaced over the steps outside transitions."""
+    mask = metrics.transition_mask(traj, sc)[: len(traj.steps)]
+    candidates = np.flatnonzero(~mask)
+    if candidates.size == 0 or n <= 0:
+        return []
+    pick = candidates[np.unique(np.linspace(0, candidates.size - 1, n).astype(int))]
+    return [traj.steps[int(i)].levels for i in pick if traj.steps[int(i)].levels]
