@@ -93,8 +93,7 @@ def _paired(manifest: dict, rows: list[dict]) -> str:
 
 
 def _quantiles(manifest: dict, rows: list[dict]) -> str:
-    columns = [(c, label) for c, label, _ in DISTRIBUTIONS]
-    columns += [("min_clearance", "min clearance (m)"), ("max_tilt", "max tilt (rad)")]
+    columns = [(c, label) for c, label, _ in DISTRIBUTIONS] + [("max_tilt", "max tilt (rad)")]
     out = []
     for column, label in columns:
         for name in manifest["solvers"]:

@@ -23,9 +23,12 @@ from .runner import result_columns, write_csv
 from .solvers import BenchError
 
 CONFIDENCE = 0.95
-#: The distributions drawn, as (column, axis label, file stem).
+#: The distributions drawn, as (column, axis label, file stem). The clearance is the margin to
+#: the minimum-altitude task's h_min (benchmarks.metrics) when the scenario has that task, else
+#: the smallest true clearance.
 DISTRIBUTIONS = (
-    ("clearance_margin", "clearance margin (m)", "sweep_clearance"),
+    ("clearance_margin", "clearance margin to h_min (m)", "sweep_clearance"),
+    ("min_clearance", "min clearance to the floor (m)", "sweep_clearance"),
     ("joint_margin", "joint-limit margin (rad)", "sweep_joint_margin"),
     ("time_to_complete_s", "time to goal (s)", "sweep_time_to_goal"),
 )
@@ -93,6 +96,8 @@ def figures(out: Path, manifest: dict, rows: list[dict]) -> dict[str, Path]:
     paths = {}
     (out / "figures").mkdir(exist_ok=True)
     for column, label, stem in DISTRIBUTIONS:
+        if stem in {p.stem for p in paths.values()}:
+            continue  # the clearance margin was drawn: the min clearance is its fallback only
         if not any(np.isfinite(_values(rows, s, column)).any() for s in manifest["solvers"]):
             continue
         fig, ax = plt.subplots(figsize=(6.4, 3.6))

@@ -19,8 +19,15 @@ from hqp.cli import main
 #: its disturbance, two solves per step); figures only where a test is about them.
 SCENARIOS = ["q3", "q10-small"]
 SOLVERS = ["icat", "cascade:quadprog"]
-SETTINGS = dict(scenarios=SCENARIOS, solver_names=SOLVERS, quick=True, duration=0.2, stacks=2,
-                progress=False, plots=False)  # fmt: skip
+SETTINGS = dict(
+    scenarios=SCENARIOS,
+    solver_names=SOLVERS,
+    quick=True,
+    duration=0.2,
+    stacks=2,
+    progress=False,
+    plots=False,
+)
 #: Columns (CSV) and trajectory columns that hold measured times, which differ run to run.
 TRAJECTORY_TIMES = {"kinematics_time", "task_time", "solve_time", "step_time"}
 
@@ -108,7 +115,7 @@ def test_an_interrupted_benchmark_resumes_with_only_the_unfinished_pairs(
 def test_resume_refuses_stored_runs_of_other_settings(serial, tmp_path):
     run_bench(tmp_path, jobs=1, **{**SETTINGS, "scenarios": ["q3"]})
     with pytest.raises(BenchError, match="horizon"):
-        run_bench(tmp_path, resume=True, **{**SETTINGS, "scenarios": ["q3"], "duration": 0.2})
+        run_bench(tmp_path, resume=True, **{**SETTINGS, "scenarios": ["q3"], "duration": 0.1})
     with pytest.raises(BenchError, match="opt_every"):
         run_bench(tmp_path, resume=True, opt_every=3, **{**SETTINGS, "scenarios": ["q3"]})
 
@@ -151,7 +158,7 @@ def test_jobs_must_be_a_whole_number_of_at_least_one(jobs, tmp_path):
         ("foo://host:1", "not a scheduler address"),
         ("127.0.0.1", "not a scheduler address"),
         ("tcp://127.0.0.1:1", "nothing answers"),
-    ],  # fmt: skip
+    ],
 )
 def test_a_bad_scheduler_address_is_a_clear_error(address, problem, tmp_path, capsys):
     pytest.importorskip("distributed")
@@ -188,3 +195,21 @@ def _thread_env(_):
     env = {k: os.environ.get(k) for k in parallel.SINGLE_THREAD_ENV}
     env["blas_threads"] = [p["num_threads"] for p in threadpool_info()]
     return env
+
+
+def test_a_sweep_gives_the_same_rows_in_process_and_on_dask(cluster, tmp_path):
+    from hqp.bench.sweep import run_sweep
+
+    settings = dict(
+        samples=2,
+        seed=3,
+        vary=["start.position=0.3", "altitude_noise=0.05"],
+        solver_names=SOLVERS,
+        duration=0.1,
+        progress=False,
+        plots=False,
+    )
+    run_sweep("q3", tmp_path / "local", **settings)
+    run_sweep("q3", tmp_path / "dask", scheduler=cluster, **settings)
+    assert untimed_rows(tmp_path / "local") == untimed_rows(tmp_path / "dask")
+    assert len(untimed_rows(tmp_path / "dask")) == 4
