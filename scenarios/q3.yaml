@@ -38,3 +38,14 @@ criteria:
       the horizontal attitude task keeps the tilt below 0.1 rad (its full-activation threshold
       and QP bound); the start tilt 0.06 rad is inside that tolerance, so the vehicle must never
       tilt more while descending.
+sweep:  # `hqp sweep q3` (docs/scale.md): what varies from landing to landing
+  seed: 1
+  samples: 1000
+  start: {position: [1.0, 1.0, 0.5], yaw: 0.3, q: 0.1}
+  gains: 0.3
+  disturbance: {amplitude: [0.0, 0.1], direction: horizontal, frequency: 0.2}
+  seafloor_offset: 0.5
+  # No altitude noise here: the `landed` criterion (clearance < 0.1 m) equals the trigger's
+  # threshold, so a noisy reading fires the trigger above 0.1 m and `landed` fails in every
+  # sample (try `--vary altitude_noise=0.01`).
+  altitude_noise: 0.0
