@@ -89,7 +89,8 @@ def _scenario(name: str, path: str):
 
 def render_report(out, plots: bool = True) -> Path:
     """Rebuild ``out``'s tables, figures and report.md; returns the report's path."""
-    from .runner import comparison_figure, write_outputs
+    from .execution import comparison_figure
+    from .runner import write_outputs
 
     result = load_result(out)
     if plots:

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from hqp.bench import parallel, runner, store
+from hqp.bench import execution, parallel, store
 from hqp.bench.rebuild import render_report as run_report
 from hqp.bench.runner import run_bench
 from hqp.bench.solvers import BenchError
@@ -99,8 +99,8 @@ def test_an_interrupted_benchmark_resumes_with_only_the_unfinished_pairs(
         calls.append((task.scenario.name, task.solver))
         return runner_run_pair(task, tick)
 
-    runner_run_pair = runner.run_pair
-    monkeypatch.setattr(runner, "run_pair", interrupted)
+    runner_run_pair = execution.run_pair
+    monkeypatch.setattr(execution, "run_pair", interrupted)
     with pytest.raises(KeyboardInterrupt):
         run_bench(tmp_path, jobs=1, **SETTINGS)
     assert not (tmp_path / "results.csv").exists()
