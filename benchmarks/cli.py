@@ -8,7 +8,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from .solvers import BenchError
+
+def _error(message: str):
+    from .solvers import BenchError  # heavy imports only when a command runs
+
+    return BenchError(message)
 
 
 def add_parser(sub) -> None:
@@ -96,7 +100,7 @@ def _bench(args: argparse.Namespace) -> int:
     if args.report:
         return _report(args)
     if args.out is None:
-        raise BenchError("hqp bench: --out DIR is required (or: hqp bench report DIR)")
+        raise _error("hqp bench: --out DIR is required (or: hqp bench report DIR)")
     try:
         return _run(args)
     except KeyboardInterrupt:
@@ -110,7 +114,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     if len(args.report) != 2 or args.report[0] != "report":
-        raise BenchError(
+        raise _error(
             f"hqp bench: unexpected argument(s) {' '.join(args.report)!r}; "
             "use `hqp bench [options] --out DIR` or `hqp bench report DIR`"
         )
@@ -220,9 +224,9 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"hqp sweep report: rebuilt {Path(args.target[1]) / 'report.md'}")
         return 0
     if len(args.target) != 1:
-        raise BenchError(f"hqp sweep: expected one SCENARIO (or `report DIR`), got {args.target}")
+        raise _error(f"hqp sweep: expected one SCENARIO (or `report DIR`), got {args.target}")
     if args.out is None:
-        raise BenchError("hqp sweep: --out DIR is required")
+        raise _error("hqp sweep: --out DIR is required")
     from .sweep import run_sweep
 
     try:

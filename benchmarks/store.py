@@ -92,6 +92,24 @@ def clear(out) -> None:
     shutil.rmtree(root(out), ignore_errors=True)
 
 
+def _public_params(task_params: dict) -> dict:
+    """The tasks' parameters as JSON can hold them: public attributes only (a task's private
+    caches, e.g. selection matrices keyed by tuples, are neither parameters nor JSON-able)."""
+    out = {}
+    for name, params in task_params.items():
+        kept = {}
+        for key, value in params.items():
+            if key.startswith("_"):
+                continue
+            try:
+                json.dumps(value, default=_json_default)
+            except (TypeError, ValueError):
+                continue
+            kept[key] = value
+        out[name] = kept
+    return out
+
+
 def save(out, outcome: PairOutcome) -> None:
     """Store one finished pair (arrays and stacks first, the JSON that marks it done last)."""
     r = root(out)
@@ -103,6 +121,7 @@ def save(out, outcome: PairOutcome) -> None:
     if outcome.trajectory is not None:
         arrays.update({f"col:{k}": v for k, v in outcome.trajectory.columns.items()})
         meta = {k: getattr(outcome.trajectory, k) for k in TRAJECTORY_META}
+        meta["task_params"] = _public_params(meta["task_params"])
     _atomic_write(base.with_suffix(".npz"), lambda f: np.savez_compressed(f, **arrays))
     if outcome.stacks:
         _atomic_write(base.with_suffix(".stacks.pkl"), lambda f: pickle.dump(outcome.stacks, f))

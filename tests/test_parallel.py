@@ -213,3 +213,21 @@ def test_a_sweep_gives_the_same_rows_in_process_and_on_dask(cluster, tmp_path):
     run_sweep("q3", tmp_path / "dask", scheduler=cluster, **settings)
     assert untimed_rows(tmp_path / "local") == untimed_rows(tmp_path / "dask")
     assert len(untimed_rows(tmp_path / "dask")) == 4
+
+
+def test_a_stored_trajectory_keeps_the_task_parameters_json_can_hold(tmp_path):
+    from hqp.bench.pairs import PairOutcome, Record
+    from hqp.scenarios.simulator import Trajectory
+
+    traj = Trajectory(
+        columns={"t": np.arange(3.0)},
+        action_names=["a"],
+        # a task's private cache keyed by tuples (joint_limits) is not a parameter
+        task_params={"jl": {"gain": 0.5, "goal": np.ones(3), "_selections": {(0, 7): np.eye(2)}}},
+        completed_at=[1.0],
+        complete=False,
+    )
+    store.save(tmp_path, PairOutcome(Record("s", "icat", {"error": ""}), traj))
+    loaded = store.load(tmp_path, "s", "icat").trajectory
+    assert loaded.task_params == {"jl": {"gain": 0.5, "goal": [1.0, 1.0, 1.0]}}
+    np.testing.assert_array_equal(loaded.columns["t"], traj.columns["t"])
