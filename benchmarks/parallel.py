@@ -42,10 +42,6 @@ SINGLE_THREAD_ENV = {
 CONNECT_TIMEOUT_S = 10.0
 
 
-def _worker_pid(_: int) -> int:
-    return os.getpid()
-
-
 def single_threaded_blas():
     """Context manager capping every loaded BLAS/OpenMP pool at one thread (threadpoolctl)."""
     try:
@@ -78,22 +74,14 @@ class LocalPool:
     def __init__(self, jobs: int):
         self.workers = jobs
         self.description = f"{jobs} local worker processes (--jobs {jobs})"
-        # The workers inherit os.environ when they are spawned: set the thread caps for the
-        # spawn only, so that this process's own environment stays as the user left it.
-        saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+        # The workers inherit os.environ when they are spawned, and a ProcessPoolExecutor spawns
+        # them on demand: hold the caps for the pool's lifetime (this process's own BLAS is
+        # loaded already and keeps its threads), give the user's environment back on close().
+        self._saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
         os.environ.update(SINGLE_THREAD_ENV)
-        try:
-            self._pool = ProcessPoolExecutor(
-                max_workers=jobs, mp_context=multiprocessing.get_context("spawn")
-            )
-            # Spawn every worker now, while the environment holds the caps.
-            list(self._pool.map(_worker_pid, range(jobs)))
-        finally:
-            for key, value in saved.items():
-                if value is None:
-                    os.environ.pop(key, None)
-                else:
-                    os.environ[key] = value
+        self._pool = ProcessPoolExecutor(
+            max_workers=jobs, mp_context=multiprocessing.get_context("spawn")
+        )
 
     def run(self, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, Any]]:
         pending = {self._pool.submit(fn, task): i for i, task in enumerate(tasks)}
@@ -108,6 +96,11 @@ class LocalPool:
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+        for key, value in self._saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
 
 
 class DaskCluster:

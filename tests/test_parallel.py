@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 
 import numpy as np
 import pytest
@@ -177,19 +178,22 @@ def test_an_out_that_is_a_file_is_refused_before_any_run(tmp_path):
     assert isinstance(BenchError("x"), hqp.HqpError)
 
 
-def test_local_workers_run_with_single_threaded_blas():
-    pool = parallel.LocalPool(1)
+def test_local_workers_run_with_single_threaded_blas(monkeypatch):
+    monkeypatch.setenv("OMP_NUM_THREADS", "7")
+    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
+    pool = parallel.LocalPool(2)
     try:
-        (env,) = [r for _, r in pool.run(_thread_env, [None])]
+        envs = [r for _, r in pool.run(_thread_env, [None, None])]
     finally:
         pool.close()
-    assert all(env[k] == "1" for k in parallel.SINGLE_THREAD_ENV)
-    assert env["blas_threads"] == [1] * len(env["blas_threads"])
+    for env in envs:
+        assert all(env[k] == "1" for k in parallel.SINGLE_THREAD_ENV)
+        assert env["blas_threads"] == [1] * len(env["blas_threads"])
+    # this process's environment is the user's again
+    assert os.environ["OMP_NUM_THREADS"] == "7" and "MKL_NUM_THREADS" not in os.environ
 
 
 def _thread_env(_):
-    import os
-
     from threadpoolctl import threadpool_info
 
     env = {k: os.environ.get(k) for k in parallel.SINGLE_THREAD_ENV}
