@@ -1,9 +1,9 @@
 """Stored sweep results: ``sweep.json`` (what the campaign is) and ``rows.jsonl`` (one JSON line
 per finished sample × solver, appended and flushed as each run finishes).
 
-An interrupted campaign leaves at worst a partial last line: :func:`read_rows` drops it (and
-truncates the file to its last complete line, so that appending goes on cleanly), and the runs
-whose line is missing are simply run again by ``--resume``.
+An interrupted campaign leaves at worst a partial last line: :func:`read_rows` skips it, the
+next :class:`RowWriter` cuts it before appending, and the run whose line it was is simply run
+again by ``--resume``.
 """
 
 from __future__ import annotations
@@ -56,21 +56,20 @@ def read_manifest(out) -> dict | None:
 
 
 def read_rows(out) -> list[dict]:
-    """The stored rows (first one of each sample × solver), in the order they finished."""
+    """The stored rows (first one of each sample × solver), in the order they finished.
+
+    A line that is not complete JSON (an interrupted write, or the line a running campaign is
+    writing right now) is skipped, never an error: reading never changes the file."""
     path = Path(out) / ROWS
     if not path.exists():
         return []
-    raw = path.read_bytes()
-    complete = raw[: raw.rfind(b"\n") + 1]
-    if len(complete) != len(raw):  # an interrupted write: drop the partial line
-        with open(path, "r+b") as f:
-            f.truncate(len(complete))
     rows, seen = [], set()
-    for line in complete.decode().splitlines():
-        if not line.strip():
+    for line in path.read_bytes().split(b"\n"):
+        try:
+            row = json.loads(line)
+            key = (row["sample"], row["solver"])
+        except (ValueError, KeyError, TypeError):
             continue
-        row = json.loads(line)
-        key = (row["sample"], row["solver"])
         if key not in seen:
             seen.add(key)
             rows.append(row)
@@ -78,10 +77,18 @@ def read_rows(out) -> list[dict]:
 
 
 class RowWriter:
-    """Appends one JSON line per finished run, flushed to disk at once."""
+    """Appends one JSON line per finished run, flushed to disk at once. Opening it first cuts
+    a partial last line left by an interrupted campaign, so that appending goes on cleanly."""
 
     def __init__(self, out):
-        self._file = open(Path(out) / ROWS, "a")  # noqa: SIM115 (closed by close())
+        path = Path(out) / ROWS
+        if path.exists():
+            raw = path.read_bytes()
+            end = raw.rfind(b"\n") + 1
+            if end != len(raw):
+                with open(path, "r+b") as f:
+                    f.truncate(end)
+        self._file = open(path, "a")  # noqa: SIM115 (closed by close())
 
     def write(self, row: dict) -> None:
         # NaN stays NaN (Python's JSON writes and reads it; floats round-trip exactly)

@@ -202,6 +202,9 @@ def test_an_interrupted_campaign_continues_where_it_stopped(campaign, tmp_path, 
         sweep.run_sweep("q3", tmp_path, **CAMPAIGN)
     with open(tmp_path / sweep_store.ROWS, "a") as f:
         f.write('{"sample": 2, "solver": "ic')  # a write cut by the interruption
+    # reading skips the partial line and leaves the file alone (a campaign may be writing it)
+    assert len(sweep_store.read_rows(tmp_path)) == 4
+    assert (tmp_path / sweep_store.ROWS).read_bytes().endswith(b'"solver": "ic')
     calls.clear()
     with pytest.raises(BenchError, match="--resume"):
         sweep.run_sweep("q3", tmp_path, **CAMPAIGN)
