@@ -124,7 +124,8 @@ def _report(args: argparse.Namespace) -> int:
     if is_sweep(out):
         from .sweep_report import render_sweep
 
-        path = render_sweep(out, plots=not args.no_plots)
+        render_sweep(out, plots=not args.no_plots)
+        path = out / "report.md"
     else:
         from .rebuild import render_report
 

@@ -17,11 +17,16 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import metrics, optimality, solvers
 from .parallel import single_threaded_blas
+
+if TYPE_CHECKING:
+    from hqp.scenarios.simulator import Trajectory
+    from hqp.scenarios.spec import Scenario
 
 #: Simulated seconds of the discarded warm-up run of each (scenario, solver).
 WARMUP_S = 0.05
@@ -43,7 +48,7 @@ class Record:
 class PairTask:
     """Everything one run needs: the scenario object, the solver name and the settings."""
 
-    scenario: object  # hqp.scenarios.spec.Scenario
+    scenario: Scenario
     solver: str
     horizon: float  # simulated seconds
     quick: bool
@@ -60,7 +65,7 @@ class PairOutcome:
     """What a run sends back: the record, the trajectory columns (None on error), stacks."""
 
     record: Record
-    trajectory: object | None = None  # scenarios.simulator.Trajectory with steps == []
+    trajectory: Trajectory | None = None  # with steps == []: the columns only
     stacks: list = field(default_factory=list)
 
 

@@ -163,7 +163,7 @@ def _probe(address: str) -> None:
     if host is None:
         return
     try:
-        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
+        socket.create_connection((host, int(port or 0)), timeout=CONNECT_TIMEOUT_S).close()
     except OSError as exc:
         raise BenchError(
             f"--scheduler {address!r}: nothing answers at {host}:{port} ({exc}); is the "

@@ -248,8 +248,9 @@ class SweepSimulation(Simulation):
 
         floor = Seafloor()
         self.seafloor = Seafloor(floor.base_height + self.sample.floor_offset, floor.bumps)
-        if self.sensor is not None:
-            self.sensor = AltitudeSensor(self.seafloor, self.sensor.max_range)
+        sensor = self.sensor  # type: ignore[has-type]  (set by Simulation.__init__)
+        if sensor is not None:
+            self.sensor = AltitudeSensor(self.seafloor, sensor.max_range)
         model, sc = self.model, self.scenario
         q0 = (model.q0 if sc.q0 is None else sc.q0).copy()
         dq = stream(seed, index, "q").uniform(-1.0, 1.0, q0.size) * v.q

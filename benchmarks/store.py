@@ -122,7 +122,7 @@ def save(out, outcome: PairOutcome) -> None:
         arrays.update({f"col:{k}": v for k, v in outcome.trajectory.columns.items()})
         meta = {k: getattr(outcome.trajectory, k) for k in TRAJECTORY_META}
         meta["task_params"] = _public_params(meta["task_params"])
-    _atomic_write(base.with_suffix(".npz"), lambda f: np.savez_compressed(f, **arrays))
+    _atomic_write(base.with_suffix(".npz"), lambda f: np.savez_compressed(f, **arrays))  # type: ignore[arg-type]
     if outcome.stacks:
         _atomic_write(base.with_suffix(".stacks.pkl"), lambda f: pickle.dump(outcome.stacks, f))
     data = {

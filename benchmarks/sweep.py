@@ -39,7 +39,7 @@ DEFAULT_SEED = 0
 class SampleTask:
     """One run: sample ``index`` of the campaign with ``solver`` (picklable, self-contained)."""
 
-    scenario: object  # hqp.scenarios.spec.Scenario, as loaded (the variations apply in the run)
+    scenario: spec.Scenario  # as loaded (the variations apply in the run)
     variations: sampling.Variations
     seed: int
     index: int
@@ -122,7 +122,7 @@ def run_sweep(
     progress=True,
     log=False,
     plots=True,
-) -> dict:
+) -> list[dict]:
     """Run (or continue) the campaign into ``out``; returns the success summary per solver."""
     from .sweep_report import render_sweep
 

@@ -93,7 +93,7 @@ def figures(out: Path, manifest: dict, rows: list[dict]) -> dict[str, Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    paths = {}
+    paths: dict[str, Path] = {}
     (out / "figures").mkdir(exist_ok=True)
     for column, label, stem in DISTRIBUTIONS:
         if stem in {p.stem for p in paths.values()}:
