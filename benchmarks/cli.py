@@ -15,6 +15,21 @@ def _error(message: str):
     return BenchError(message)
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM (a batch system's time limit, ``kill``) stops like Ctrl-C: the stored runs stay
+    and the message says how to resume. (A job started in the background of a non-interactive
+    shell ignores SIGINT, so SIGTERM is how such a campaign is stopped.)"""
+    import signal
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, stop)
+    except ValueError:  # not the main thread (an embedding application): leave it alone
+        pass
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "bench",
@@ -101,6 +116,7 @@ def _bench(args: argparse.Namespace) -> int:
         return _report(args)
     if args.out is None:
         raise _error("hqp bench: --out DIR is required (or: hqp bench report DIR)")
+    _stop_on_sigterm()
     try:
         return _run(args)
     except KeyboardInterrupt:
@@ -230,6 +246,7 @@ def _sweep(args: argparse.Namespace) -> int:
         raise _error("hqp sweep: --out DIR is required")
     from .sweep import run_sweep
 
+    _stop_on_sigterm()
     try:
         summary = run_sweep(
             args.target[0],

@@ -174,7 +174,9 @@ def run_sweep(
         writer.close()
         executor.close()
         session.update(
-            runs=len(tasks), wall_s=time.perf_counter() - start, load_end=machine.load_average()
+            runs=count[0] - (total - len(tasks)),  # finished in this session
+            wall_s=time.perf_counter() - start,
+            load_end=machine.load_average(),
         )
         manifest["sessions"].append(session)
         sweep_store.write_manifest(out, manifest)

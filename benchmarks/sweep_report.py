@@ -114,7 +114,8 @@ def figures(out: Path, manifest: dict, rows: list[dict]) -> dict[str, Path]:
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        ax.set_title(f"{manifest['scenario']}: {label}, {manifest['samples']} samples", fontsize=10)
+        n_samples = len({r["sample"] for r in rows})  # fewer than N while incomplete
+        ax.set_title(f"{manifest['scenario']}: {label}, {n_samples} samples", fontsize=10)
         fig.tight_layout()
         path = out / "figures" / f"{stem}.png"
         fig.savefig(path, dpi=110)
