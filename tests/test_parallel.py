@@ -42,9 +42,28 @@ def untimed_rows(out) -> list[dict]:
         return [{k: v for k, v in row.items() if not is_timing(k)} for row in csv.DictReader(f)]
 
 
+#: The optimality gaps come from re-solving each step with a reference backend (proxqp, Eigen),
+#: whose last bits vary from one *process* to another (memory alignment picks the SIMD path),
+#: even at --jobs 1: robust-template's gaps of ~1e-21 were seen to differ in the 9th digit
+#: between two fresh processes. Gaps are differences of squared residuals; below this absolute
+#: value they are rounding, not optimality (docs/scale.md).
+GAP_ROUNDING = 1e-15
+
+
+def is_gap(column: str) -> bool:
+    return column.startswith(("gap_", "opt_first_gap"))
+
+
 def assert_same_runs(a, b) -> None:
-    """Same CSV rows apart from timing columns, bit-identical stored trajectories."""
-    assert untimed_rows(a) == untimed_rows(b)
+    """Same CSV rows apart from timing columns (gaps: to rounding), bit-identical trajectories."""
+    rows_a, rows_b = untimed_rows(a), untimed_rows(b)
+    assert [r.keys() for r in rows_a] == [r.keys() for r in rows_b]
+    for ra, rb in zip(rows_a, rows_b, strict=True):
+        assert {k: v for k, v in ra.items() if not is_gap(k)} == {
+            k: v for k, v in rb.items() if not is_gap(k)
+        }
+        for k in filter(is_gap, ra):
+            assert (ra[k] == rb[k]) or abs(float(ra[k]) - float(rb[k])) <= GAP_ROUNDING, k
     for sc in SCENARIOS:
         for solver in SOLVERS:
             ta = store.load(a, sc, solver).trajectory
