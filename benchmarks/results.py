@@ -145,6 +145,7 @@ class BenchResult:
     comparison_figures: dict = field(default_factory=dict)
     wall_s: float = 0.0
     executor: str = ""  # how the runs were executed (serial, processes, Dask)
+    resumed: int = 0  # pairs taken from the store instead of run (--resume)
 
     @property
     def rows(self) -> list[dict]:

@@ -1,49 +1,49 @@
 """The benchmark harness: every scenario × solver, metrics, optimality, timing, outputs.
 
-:func:`run_bench` validates everything first (an unknown scenario or solver raises an
-:class:`hqp.HqpError` subclass before anything runs), then for each scenario and each solver:
-
-1. a short warm-up run (imports, caches; discarded), then the timed run with every step kept;
-2. the run's metrics (:mod:`benchmarks.metrics`) and its per-level optimality gaps at every
-   ``opt_every``-th step outside transitions (:mod:`benchmarks.optimality`);
-3. after the scenario, the side-by-side figure of iCAT and the best cascade backend.
+:func:`run_bench` validates everything first (an unknown scenario or solver, a bad number, an
+unusable output folder or an unreachable ``--scheduler`` raises an :class:`hqp.HqpError`
+subclass before anything runs), then runs every (scenario, solver) pair as an independent task
+(:mod:`benchmarks.pairs`: warm-up, timed run, metrics, optimality) on the chosen executor
+(:mod:`benchmarks.parallel`: in process, ``--jobs N`` local processes, or a Dask cluster).
+Each finished pair is stored at once (:mod:`benchmarks.store`), so ``--resume`` skips what an
+interrupted benchmark already finished; when every solver of a scenario is done, the side-by-side
+figure of iCAT and the best cascade backend is drawn.
 
 Then, on stacks sampled from the largest exercise hierarchy, the per-level time breakdown and
 DAQP's hierarchical mode (:mod:`benchmarks.timing`), and finally ``results.csv`` (one tidy row
 per scenario × solver), ``optimality.csv`` (one row per scenario × solver × level),
-``summary.json`` and ``report.md`` with its figures.
+``summary.json`` and ``report.md`` with its figures. Rows come out in scenario × solver order
+whatever order the runs finished in.
 """
 
 from __future__ import annotations
 
-import functools
 import math
+import os
 import shlex
 import sys
 import time
-import warnings
 from pathlib import Path
 
-import numpy as np
 from hqp.scenarios import spec
-from hqp.scenarios.solvers import parse
 
-from . import machine, metrics, optimality, report, results, solvers, timing
+from . import execution, machine, optimality, parallel, report, results, solvers, store, timing
+from .execution import comparison_figure
+from .pairs import WARMUP_S, PairTask
 from .results import BASE_COLUMNS, BenchResult, Record, result_columns, write_csv
 from .stats import best_cascade
+
+# Re-exported for callers of the runner: the tables' definitions live in :mod:`.results`.
+__all__ = ["WARMUP_S", "BASE_COLUMNS", "Record", "BenchResult", "run_bench", "resolve_scenarios",
+           "best_cascade", "comparison_figure", "result_columns", "write_csv",
+           "write_outputs"]  # fmt: skip
 
 #: Optimality sampling stride (every k-th step) in --quick and in full mode.
 QUICK_OPT_EVERY = 10
 FULL_OPT_EVERY = 1
-#: Simulated seconds of the discarded warm-up run of each (scenario, solver).
-WARMUP_S = 0.05
 #: Stacks sampled from the largest exercise for the time breakdown (quick / full).
 QUICK_STACKS = 60
 FULL_STACKS = 300
-
-#: Re-exported for callers of the runner: the tables' definitions live in :mod:`.results`.
-__all__ = ["BASE_COLUMNS", "BenchResult", "Record", "best_cascade", "result_columns", "run_bench"]
-__all__ += ["write_csv", "write_outputs"]
 
 
 def resolve_scenarios(names) -> tuple[list, dict[str, str]]:
@@ -79,8 +79,22 @@ def resolve_scenarios(names) -> tuple[list, dict[str, str]]:
     return loaded, broken
 
 
+def check_out_dir(out, option: str = "--out") -> Path:
+    """``out`` as a writable folder (created if missing), or :class:`BenchError`."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise solvers.BenchError(f"{option} {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise solvers.BenchError(f"{option} {path}: cannot create the folder ({exc})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise solvers.BenchError(f"{option} {path}: folder is not writable")
+    return path
+
+
 def reproduce_command(out, scenarios=None, solver_names=None, quick=False, opt_every=None,
-                      duration=None, plots=True) -> str:  # fmt: skip
+                      duration=None, plots=True, jobs=1) -> str:  # fmt: skip
     parts = ["hqp", "bench"]
     if quick:
         parts.append("--quick")
@@ -94,6 +108,8 @@ def reproduce_command(out, scenarios=None, solver_names=None, quick=False, opt_e
         parts += ["--duration", f"{duration:g}"]
     if not plots:
         parts.append("--no-plots")
+    if jobs > 1:
+        parts += ["--jobs", str(jobs)]
     parts += ["--out", str(out)]
     return shlex.join(parts)
 
@@ -109,8 +125,15 @@ def run_bench(
     progress: bool = True,
     stacks: int | None = None,
     log: bool = False,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    resume: bool = False,
 ) -> BenchResult:
-    """Run the benchmark and write its outputs into ``out``; see the module docstring."""
+    """Run the benchmark and write its outputs into ``out``; see the module docstring.
+
+    ``jobs`` local worker processes (or the Dask cluster at ``scheduler``) run the pairs;
+    ``resume`` takes the pairs already stored in ``out`` by a benchmark of the same settings.
+    """
     start = time.perf_counter()
     scenario_list, broken = resolve_scenarios(scenarios)
     selection = solvers.select(solver_names)
@@ -119,10 +142,33 @@ def run_bench(
     every = int(opt_every) if opt_every else (QUICK_OPT_EVERY if quick else FULL_OPT_EVERY)
     if every < 1:
         raise solvers.BenchError(f"--opt-every must be ≥ 1, got {opt_every}")
+    jobs = parallel.validate_jobs(jobs)
     n_stacks = stacks if stacks is not None else (QUICK_STACKS if quick else FULL_STACKS)
-    out = Path(out)
+    out = check_out_dir(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
-    command = reproduce_command(out, scenarios, solver_names, quick, opt_every, duration, plots)
+
+    def horizon(sc) -> float:
+        if duration is not None:
+            return float(duration)
+        return float(sc.quick_duration if quick else sc.duration)
+
+    stack_source = next((s for s in selection.solvers if solvers.is_cascade(s)), None)
+    stack_source = stack_source or selection.solvers[0]
+    tasks = [
+        PairTask(sc, name, horizon(sc), quick, every, n_stacks if name == stack_source else 0)
+        for sc in scenario_list
+        for name in selection.solvers
+    ]
+    settings = execution.settings(quick, every, n_stacks, tasks, stack_source)
+    stored = execution.stored_runs(out, settings, tasks) if resume else {}
+    executor = parallel.make_executor(jobs, scheduler)  # connects to the scheduler: may raise
+    if not resume:
+        store.clear(out)
+    store.write_manifest(out, settings)
+    shown_jobs = 1 if scheduler else jobs
+    command = reproduce_command(
+        out, scenarios, solver_names, quick, opt_every, duration, plots, shown_jobs
+    )
     result = BenchResult(
         out=out,
         command=command,
@@ -135,226 +181,28 @@ def run_bench(
         machine_start=machine.info(),
         load_end="",
         opt_every=every,
+        executor=executor.description,
+        resumed=len(stored),
     )
-
-    def horizon(sc) -> float:
-        if duration is not None:
-            return float(duration)
-        return float(sc.quick_duration if quick else sc.duration)
-
-    total = sum(int(round(horizon(sc) / sc.dt)) * len(selection.solvers) for sc in scenario_list)
-    bar = _progress_bar(total, progress, log_lines=log)
-    largest = {"rows": -1, "levels": -1}
-    stack_source = next((s for s in selection.solvers if solvers.is_cascade(s)), None)
-    stack_source = stack_source or selection.solvers[0]
-    try:
-        for sc in scenario_list:
-            trajs = {}
-            for name in selection.solvers:
-                bar.set_postfix_str(f"{sc.name} · {name}", refresh=False)
-                record, traj = _run_one(sc, name, horizon(sc), quick, every, bar)
-                result.records.append(record)
-                if getattr(bar, "lines", False):
-                    n_done = len(result.records)
-                    n_all = len(scenario_list) * len(selection.solvers)
-                    verdict = {True: "pass", False: "fail"}.get(record.row.get("success"))
-                    status = record.row["error"] or verdict or "not judged"
-                    elapsed = time.perf_counter() - start
-                    print(
-                        f"[{n_done}/{n_all}] {sc.name} · {name}: {status} "
-                        f"({record.row['wall_s']:.1f} s, {elapsed:.0f} s total)",
-                        file=sys.stderr,
-                        flush=True,
-                    )
-                if traj is None:
-                    continue
-                size = (record.row["hierarchy_rows"], record.row["hierarchy_levels"])
-                if name == stack_source and size > (largest["rows"], largest["levels"]):
-                    largest = {
-                        "scenario": sc.name,
-                        "rows": size[0],
-                        "levels": size[1],
-                        "stacks": _sample_stacks(traj, sc, n_stacks),
-                        "source": name,
-                    }
-                traj.steps = []  # keep the columns only (figures); free the per-step records
-                trajs[name] = traj
-            if plots and trajs:
-                path = _comparison_figure(sc, trajs, result)
-                if path is not None:
-                    result.comparison_figures[sc.name] = path
-            del trajs
-    finally:
-        bar.close()
-
-    stacks_largest = largest.pop("stacks", [])
-    result.largest = largest
+    outcomes = execution.execute(result, tasks, stored, executor, plots, progress, log, start)
+    result.records = [outcomes[(t.scenario.name, t.solver)].record for t in tasks]
+    stacks_largest = execution.largest_stacks(result, tasks, outcomes, stack_source)
     if stacks_largest:
-        sc_largest = next(s for s in scenario_list if s.name == largest["scenario"])
+        sc_largest = next(s for s in scenario_list if s.name == result.largest["scenario"])
         _, ref = solvers.reference_for("icat")
-        result.breakdown = timing.breakdown(
-            stacks_largest, selection.solvers, solvers.make, sc_largest
-        )
-        result.daqp = timing.daqp_yardstick(stacks_largest, ref)
-        _, ref_b = solvers.reference_for("cascade:quadprog")
-        if ref is not None and ref_b is not None and ref.backend != ref_b.backend:
-            result.agreement = optimality.reference_agreement(stacks_largest, ref, ref_b)
-            result.agreement["pair"] = f"cascade:{ref.backend} vs cascade:{ref_b.backend}"
+        with parallel.single_threaded_blas():
+            result.breakdown = timing.breakdown(
+                stacks_largest, selection.solvers, solvers.make, sc_largest
+            )
+            result.daqp = timing.daqp_yardstick(stacks_largest, ref)
+            _, ref_b = solvers.reference_for("cascade:quadprog")
+            if ref is not None and ref_b is not None and ref.backend != ref_b.backend:
+                result.agreement = optimality.reference_agreement(stacks_largest, ref, ref_b)
+                result.agreement["pair"] = f"cascade:{ref.backend} vs cascade:{ref_b.backend}"
     result.load_end = machine.load_average()
     result.wall_s = time.perf_counter() - start
     write_outputs(result, plots=plots)
     return result
-
-
-def _progress_bar(total: int, enabled: bool, log_lines: bool = False):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # tqdm is a dependency, but a missing bar must not stop a benchmark
-        enabled = False
-    if not enabled:
-        bar = _NoBar()
-        bar.lines = log_lines
-        return bar
-    return tqdm(
-        total=total, unit="step", desc="hqp bench", file=sys.stderr, mininterval=0.5, smoothing=0.1
-    )
-
-
-class _NoBar:
-    """No bar (not a terminal, or disabled): the runner prints one line per finished run."""
-
-    lines = True
-
-    def update(self, n=1):
-        pass
-
-    def set_postfix_str(self, *args, **kwargs):
-        pass
-
-    def close(self):
-        pass
-
-
-#: Trajectories (without their steps) of this process's runs, by (scenario, solver, steps):
-#: the baselines of comparison criteria (q9 and q8-single-phase compare with q8).
-_RUNS: dict = {}
-
-
-@functools.cache
-def _baseline_names() -> frozenset:
-    return frozenset(c.baseline for n in spec.scenario_names() for c in spec.load(n).criteria)
-
-
-def _judge(row: dict, sc, traj, solver: str) -> None:
-    """Criteria with their baselines, "reached at" times, and no verdict on a shortened horizon
-    (docs/fidelity.md): ``success`` and ``pass_*`` are None when the run is not judged."""
-    import dataclasses
-
-    from hqp.scenarios import judge
-
-    steps = traj.columns["t"].size
-    if sc.name in _baseline_names():
-        _RUNS[sc.name, solver, steps] = dataclasses.replace(traj, steps=[])
-    baselines = {c.baseline: _RUNS.get((c.baseline, solver, steps)) for c in sc.criteria}
-    baselines = {k: v for k, v in baselines.items() if k is not None and v is not None}
-    with warnings.catch_warnings():  # an all-NaN selection yields NaN, which fails the criterion
-        warnings.simplefilter("ignore", RuntimeWarning)
-        results = judge.evaluate_all(sc, traj, solver, baselines)
-    judged = judge.judged(traj, sc.duration, sc.dt)
-    for r in results:
-        key = metrics.slug(r["name"])
-        row[f"crit_{key}"], row[f"reached_{key}"] = r["value"], r["reached_at"]
-        row[f"pass_{key}"] = r["passed"] if judged else None
-    row["judged"] = judged
-    row["success"] = all(r["passed"] for r in results) if judged else None
-    row["criteria_passed"] = f"{sum(r['passed'] for r in results)}/{len(results)}"
-
-
-def _run_one(sc, name, horizon, quick, every, bar):
-    """Run one (scenario, solver); return its :class:`Record` and trajectory (None on error)."""
-    from hqp.scenarios.simulator import Simulation
-
-    base = {
-        "scenario": sc.name,
-        "solver": name,
-        "method": parse(name).method,
-        "backend": parse(name).backend or "",
-        "mode": "quick" if quick else "full",
-        "horizon_s": horizon,
-        "error": "",
-    }
-    n_steps = int(round(horizon / sc.dt))
-    try:
-        Simulation(sc, solvers.make(name)).run(min(WARMUP_S, horizon))
-    except Exception:  # the timed run reports the problem
-        pass
-    done = 0
-
-    def tick(n=1):
-        nonlocal done
-        done += n
-        bar.update(n)
-
-    wall_start = time.perf_counter()
-    try:
-        sim = Simulation(sc, solvers.make(name))
-        traj = sim.run(horizon, keep_steps=True, progress=tick)
-    except Exception as exc:  # a failing solver is a result, not a crash
-        bar.update(max(0, n_steps - done))
-        row = {**base, "error": f"{type(exc).__name__}: {exc}", "success": False}
-        row["failed_at_s"] = done * sc.dt  # the step that raised
-        row["wall_s"] = time.perf_counter() - wall_start
-        return Record(sc.name, name, row), None
-    bar.update(max(0, n_steps - done))  # the mission may end before the horizon
-    wall = time.perf_counter() - wall_start
-    row = {**base, **metrics.run_metrics(traj, sc)}
-    _judge(row, sc, traj, name)
-    row["hierarchy_rows"], row["hierarchy_levels"] = metrics.hierarchy_size(traj.steps)
-    bar.set_postfix_str(f"{sc.name} · {name} · optimality", refresh=False)
-    references = [solver for _, solver in solvers.references_for(name)]
-    opt_summary, per_level = optimality.evaluate_run(traj, sc, references, every)
-    row.update(opt_summary)
-    row["wall_s"] = wall
-    for p in per_level:
-        p.update(scenario=sc.name, solver=name)
-    record = Record(
-        sc.name,
-        name,
-        row,
-        per_level,
-        np.asarray(traj.columns["step_time"], dtype=float).copy(),
-        np.asarray(traj.columns["solve_time"], dtype=float).copy(),
-    )
-    return record, traj
-
-
-def _sample_stacks(traj, sc, n: int) -> list:
-    """Up to ``n`` defining hierarchies, evenly spaced over the steps outside transitions."""
-    mask = metrics.transition_mask(traj, sc)[: len(traj.steps)]
-    candidates = np.flatnonzero(~mask)
-    if candidates.size == 0 or n <= 0:
-        return []
-    pick = candidates[np.unique(np.linspace(0, candidates.size - 1, n).astype(int))]
-    return [traj.steps[int(i)].levels for i in pick if traj.steps[int(i)].levels]
-
-
-def _comparison_figure(sc, trajs, result):
-    from hqp.scenarios.plots import plot_comparison, slug
-
-    pair = {}
-    if "icat" in trajs:
-        pair["icat"] = trajs["icat"]
-    best = best_cascade(result.records, sc.name)
-    if best in trajs:
-        pair[best] = trajs[best]
-    if not pair:
-        pair = dict(list(trajs.items())[:2])
-    path = result.out / "figures" / f"compare_{slug(sc.name)}.png"
-    try:
-        return plot_comparison(pair, sc, path)
-    except Exception as exc:  # a figure must never cost the numbers
-        print(f"hqp bench: figure for {sc.name} failed: {exc}", file=sys.stderr)
-        return None
 
 
 # -- outputs --------------------------------------------------------------------------------------

@@ -31,3 +31,13 @@ criteria:
     why: >
       the landing trigger (altitude < 0.1 m) must fire within the 30 s horizon; from 2.2 m at
       gain 0.5 (0.5 m/s saturation) it takes ~6 s.
+sweep:  # `hqp sweep q3` (docs/scale.md): what varies from landing to landing
+  seed: 1
+  samples: 1000
+  start: {position: [1.0, 1.0, 0.5], yaw: 0.3, q: 0.1}
+  gains: 0.3
+  disturbance: {amplitude: [0.0, 0.1], direction: horizontal, frequency: 0.2}
+  seafloor_offset: 0.5
+  # No altitude noise by default: a noisy reading fires the landing trigger (altitude < 0.1 m)
+  # early, above the floor (try `--vary altitude_noise=0.01`).
+  altitude_noise: 0.0

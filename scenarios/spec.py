@@ -49,6 +49,7 @@ OPTIONAL = (
     "coordination",
     "integration",
     "plots",
+    "sweep",  # Monte-Carlo variations for `hqp sweep`, validated by hqp.bench.sampling
 )
 
 
@@ -90,6 +91,7 @@ class Scenario:
     title: str = ""
     description: str = ""
     plots: dict = field(default_factory=dict)
+    sweep: dict = field(default_factory=dict)
 
 
 def scenario_names() -> list[str]:
@@ -164,6 +166,7 @@ def parse(data, path: str | Path = "<scenario>") -> Scenario:
         title=str(data.get("title", "")),
         description=str(data.get("description", "")),
         plots=data.get("plots") or {},
+        sweep=data.get("sweep") or {},
     )
 
 
