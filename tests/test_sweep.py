@@ -169,8 +169,8 @@ def test_a_campaign_writes_one_row_per_sample_and_solver(campaign):
     ]
     for column in (
         "success",
-        "crit_landed",
-        "pass_level_throughout",
+        "crit_landing_completed",
+        "pass_landing_completed",
         "clearance_margin",
         "joint_margin",
         "time_to_complete_s",
