@@ -248,7 +248,7 @@ class SweepSimulation(Simulation):
 
         floor = Seafloor()
         self.seafloor = Seafloor(floor.base_height + self.sample.floor_offset, floor.bumps)
-        sensor = self.sensor  # type: ignore[has-type]  (set by Simulation.__init__)
+        sensor = self.sensor  # set by Simulation.__init__
         if sensor is not None:
             self.sensor = AltitudeSensor(self.seafloor, sensor.max_range)
         model, sc = self.model, self.scenario
