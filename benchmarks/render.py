@@ -22,6 +22,14 @@ from .stats import aggregate, time_shares
 from .targets import TARGET_CASCADE_US, TARGET_ICAT_US
 
 
+def _passed_cell(a: dict) -> str:
+    """``k/n judged`` (runs with a verdict only), or that no run was judged (quick horizons)."""
+    errored = f" ({a['errors']} errored)" if a["errors"] else ""
+    if not a["judged"]:
+        return "not judged (quick)" + errored
+    return f"{a['passed']}/{a['judged']} judged" + errored
+
+
 def aggregate_table(result) -> str:
     agg, n_common = aggregate(result)
     rows = []
@@ -29,7 +37,7 @@ def aggregate_table(result) -> str:
         rows.append(
             [
                 f"`{a['solver']}`",
-                f"{a['passed']}/{a['runs']}" + (f" ({a['errors']} errored)" if a["errors"] else ""),
+                _passed_cell(a),
                 fmt(a["success_rate"], "pct"),
                 f"{fmt(a['sgm_step_rel'], 'g')} ({fmt(a['sgm_step_us'], 'us')} µs)",
                 f"{fmt(a['sgm_solve_rel'], 'g')} ({fmt(a['sgm_solve_us'], 'us')} µs)",
@@ -318,6 +326,10 @@ def _header(result, figures: dict) -> list[str]:
         f"({', '.join(f'`{s}`' for s in result.solvers)}); total wall time "
         f"{result.wall_s / 60:.1f} min on {result.machine_start['cpu']} "
         f"({result.machine_start['cores_usable']} usable cores).",
+        "",
+        "Which exercises fail for which solver, and why, with the measured numbers: "
+        "[docs/fidelity.md](../docs/fidelity.md#which-exercises-fail-for-which-solver-and-why) "
+        "(in the repository).",
         "",
         "## Aggregate",
         "",

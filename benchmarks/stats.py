@@ -44,13 +44,16 @@ def _solver_aggregate(result, solver: str, common: list[str]) -> dict:
         (r.get("opt_lex_optimal_pct", 0) or 0) * (r.get("opt_sampled", 0) or 0) / 100 for r in ok
     )
     jumps = [j for j in (r.get("jump_transition_max", math.nan) for r in ok) if finite(j)]
-    passed = sum(bool(r.get("success")) for r in rows)
+    # a run on a shortened horizon has no verdict (success None, "" once stored): not counted
+    judged = [r for r in rows if isinstance(r.get("success"), bool)]
+    passed = sum(r["success"] for r in judged)
     return {
         "solver": solver,
         "runs": len(rows),
+        "judged": len(judged),
         "errors": len(rows) - len(ok),
         "passed": passed,
-        "success_rate": 100.0 * passed / len(rows) if rows else math.nan,
+        "success_rate": 100.0 * passed / len(judged) if judged else math.nan,
         "sgm_step_us": shifted_geometric_mean([r["step_median_us"] for r in on_common]),
         "sgm_solve_us": shifted_geometric_mean([r["solve_median_us"] for r in on_common]),
         "pooled_median_us": float(np.median(pooled) * 1e6) if pooled.size else math.nan,

@@ -26,21 +26,21 @@ from collections import defaultdict
 import numpy as np
 
 from hqp import hierarchy
+from hqp.backends import daqp_rows
 
 from .optimality import meaningful, squared_residuals, unified_index
 
-DAQP_INF = 1e30
+#: DAQP's row sense of a soft (least-squares) row in its hierarchical mode.
+DAQP_SOFT = 8
 
 
 def daqp_problem(levels):
     """``(A, bupper, blower, sense, break_points)`` of DAQP's hierarchical mode for ``levels``."""
     stacked = [hierarchy.stack(level) for level in levels]
-    A = np.ascontiguousarray(np.vstack([s.J for s in stacked]), dtype=float)
-    bu = np.concatenate([s.upper for s in stacked])
-    bl = np.concatenate([s.lower for s in stacked])
-    bu = np.where(np.isfinite(bu), bu, DAQP_INF)
-    bl = np.where(np.isfinite(bl), bl, -DAQP_INF)
-    sense = np.full(A.shape[0], 8, dtype=np.intc)
+    M = np.vstack([s.J for s in stacked])
+    lower = np.concatenate([s.lower for s in stacked])
+    upper = np.concatenate([s.upper for s in stacked])
+    A, bu, bl, sense = daqp_rows(M, lower, upper, M.shape[1], sense=DAQP_SOFT)
     breaks = np.cumsum([s.m for s in stacked]).astype(np.intc)
     return A, bu, bl, sense, breaks
 

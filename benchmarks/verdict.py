@@ -84,6 +84,10 @@ class _Judge:
     # -- aspects -----------------------------------------------------------------------------
     def success(self) -> None:
         icat, cas = self.icat, self.cas
+        if not isinstance(icat.get("success"), bool) and not isinstance(cas.get("success"), bool):
+            self.out.append("**Success**: not judged (quick horizon: the criteria speak of the "
+                            "whole mission).")  # fmt: skip
+            return
         si, sb = bool(icat.get("success")), bool(cas.get("success"))
         if si and sb:
             self.out.append(f"**Success**: both pass all {len(self.sc.criteria)} criteria.")
@@ -116,11 +120,30 @@ class _Judge:
             w = self.win(1 if icat.get("mission_complete") else -1, "mission completion")
             self.out.append(f"**Mission time**: only {w} completes the mission within the horizon.")
         else:
+            goals = self.goals_reached()
+            if goals:  # a last action with no trigger never "completes": say when goals held
+                self.out.append(f"**Goals**: {goals}.")
+                return
             quick = " (quick mode: shortened horizon)." if icat.get("mode") == "quick" else "."
             self.out.append(
                 f"**Mission time**: neither completes the mission within the "
                 f"{icat.get('horizon_s', 0):g} s horizon" + quick
             )
+
+    def goals_reached(self) -> str:
+        """When each ``final_*`` criterion began to hold for good, per method (docs/fidelity.md)."""
+        parts = []
+        for c in self.sc.criteria:
+            if not c.metric.startswith("final_"):
+                continue
+            key = f"reached_{metrics.slug(c.name)}"
+            ti, tb = num(self.icat, key), num(self.cas, key)
+            if not (finite(ti) or finite(tb)):
+                continue
+            at = [f"{who} at {t:.2f} s" if finite(t) else f"{who} never"
+                  for who, t in (("iCAT", ti), ("the cascade", tb))]  # fmt: skip
+            parts.append(f"{c.name}: " + ", ".join(at))
+        return "; ".join(parts)
 
     def safety(self) -> None:
         parts = []

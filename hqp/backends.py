@@ -143,13 +143,20 @@ def _equilibrate(P, q, M, lower, upper):
 DAQP_INFINITY = 1e30
 
 
+def daqp_rows(M, lower, upper, n: int, sense: int = 0):
+    """``(A, bupper, blower, sense)`` of two-sided rows ``lower ≤ M x ≤ upper`` as DAQP takes
+    them (contiguous float64, ±:data:`DAQP_INFINITY` for an absent bound; ``sense`` 0 for
+    constraints, 8 for DAQP's hierarchical soft rows). Fresh arrays: DAQP may modify them."""
+    A = np.ascontiguousarray(M, dtype=float) if M.shape[0] else np.zeros((0, n))
+    bu = np.where(np.isfinite(upper), upper, DAQP_INFINITY).astype(float)
+    bl = np.where(np.isfinite(lower), lower, -DAQP_INFINITY).astype(float)
+    return A, bu, bl, np.full(A.shape[0], sense, dtype=np.intc)
+
+
 def _solve_daqp(P, q, M, lower, upper, settings, level) -> np.ndarray:
     import daqp
 
-    bu = np.where(np.isfinite(upper), upper, DAQP_INFINITY)
-    bl = np.where(np.isfinite(lower), lower, -DAQP_INFINITY)
-    sense = np.zeros(M.shape[0], dtype=np.intc)
-    A = np.ascontiguousarray(M) if M.shape[0] else np.zeros((0, q.size))
+    A, bu, bl, sense = daqp_rows(M, lower, upper, q.size)
     x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(P), q, A, bu, bl, sense, **settings)
     if exitflag <= 0:
         raise BackendError(

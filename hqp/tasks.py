@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import BoundsError, DataTypeError, NonFiniteError, ShapeError
+from .errors import BoundsError, NonFiniteError, ShapeError
+from .validation import real_array
 
 #: iCAT parameters (λ, threshold, η) of docs/icat.md used by every task unless told otherwise.
 DEFAULT_ICAT_PARAMS: tuple[float, float, float] = (1e-4, 1e-2, 10.0)
@@ -43,21 +44,8 @@ def _all_finite(a: np.ndarray) -> bool:
 
 
 def _real_array(name: str, task: str, value) -> np.ndarray:
-    """A float64 *copy* of ``value`` (the task owns it, read-only); real numbers only.
-
-    Complex values would lose their imaginary part and strings would be parsed or fail with
-    numpy's own error: both are :class:`DataTypeError` naming the task and the array.
-    """
-    if isinstance(value, str | bytes):
-        raise DataTypeError(f"task {task!r}: {name} must be numbers, got the string {value!r}")
-    try:
-        raw = np.asarray(value)
-    except (TypeError, ValueError) as exc:  # ragged nested lists
-        raise ShapeError(f"task {task!r}: {name} is not a rectangular array ({exc})") from exc
-    if raw.dtype.kind not in "biuf":
-        kind = "complex" if raw.dtype.kind == "c" else f"non-numeric ({raw.dtype})"
-        raise DataTypeError(f"task {task!r}: {name} must be real numbers, got {kind} values")
-    out = np.array(raw, dtype=np.float64, copy=True)
+    """A read-only float64 copy of ``value``, owned by the task (:func:`.validation.real_array`)."""
+    out = real_array(f"task {task!r}: {name}", value)
     out.setflags(write=False)
     return out
 

@@ -26,6 +26,8 @@ from typing import Protocol
 
 import numpy as np
 
+from hqp.icat import reg_pinv
+
 from .transforms import homogeneous, rot
 
 
@@ -45,6 +47,7 @@ class KinematicModel(Protocol):
 
     def _flange_jacobian_derivatives(self, q_pin: np.ndarray) -> np.ndarray: ...
 
+
 #: Pinocchio's 6-row Jacobians are [linear; angular]; ours are [angular; linear].
 ANGULAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
 
@@ -61,16 +64,10 @@ def regularized_pinv(
     lam: float = MANIPULABILITY_PINV_LAMBDA,
     threshold: float = MANIPULABILITY_PINV_THRESHOLD,
 ) -> np.ndarray:
-    """SVD-regularised pseudo-inverse (docs/icat.md, docs/tasks.md): ``M = U S Vᵀ``, ``M⁺ = V S⁺
-    Uᵀ`` with
-    ``S⁺ = σ / (σ² + p)``, ``p = λ(½cos(πσ/thr) + ½)`` for ``σ ≤ thr`` and ``p = 0`` above
-    (i.e. ``Dec(0, thr, 0, λ, σ)``), so it is the exact pseudo-inverse away from singularities.
-    """
-    U, s, Vt = np.linalg.svd(M, full_matrices=False)
-    if s.size == 0 or s[-1] > threshold:  # the usual case: no damping, skip the cosines
-        return (Vt.T / s) @ U.T
-    p = np.where(s <= threshold, lam * (0.5 * np.cos(np.pi * s / threshold) + 0.5), 0.0)
-    return (Vt.T * (s / (s * s + p))) @ U.T
+    """iCAT's SVD-regularised pseudo-inverse (:func:`hqp.reg_pinv`, docs/icat.md) with the
+    manipulability task's parameters (docs/tasks.md): ``σ⁺ = σ / (σ² + Dec(0, thr, 0, λ, σ))``,
+    the exact pseudo-inverse away from singularities."""
+    return reg_pinv(M, lam, threshold)
 
 
 class Kinematics:

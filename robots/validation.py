@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from hqp.validation import real_array
+
 from .errors import ConfigurationError, NonFiniteError, ShapeError
 
 
 def vector(name: str, value, n: int) -> np.ndarray:
     """``value`` as a fresh float array of shape ``(n,)``; ShapeError / NonFiniteError otherwise."""
-    try:
-        v = np.array(value, dtype=float)  # a copy: callers may keep mutating their buffer
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric vector of length {n}") from exc
+    v = real_array(name, value)  # a copy: callers may keep mutating their buffer
     if v.shape != (n,):
         raise ShapeError(f"{name} must have shape ({n},), got {v.shape}")
     if not np.isfinite(v).all():
@@ -22,10 +21,7 @@ def vector(name: str, value, n: int) -> np.ndarray:
 
 def matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
     """``value`` as a fresh finite float array of the given shape."""
-    try:
-        M = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric array of shape {shape}") from exc
+    M = real_array(name, value)
     if M.shape != shape:
         raise ShapeError(f"{name} must have shape {shape}, got {M.shape}")
     if not np.isfinite(M).all():

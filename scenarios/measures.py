@@ -115,7 +115,7 @@ def joint_travel(traj, c):
 
 
 def _vehicle_rotation(traj, i: int) -> np.ndarray:
-    from .tasks import rot
+    from hqp.robots.transforms import rot
 
     return rot(*(traj.columns[k][i] for k in ("roll", "pitch", "yaw")))
 
@@ -123,7 +123,7 @@ def _vehicle_rotation(traj, i: int) -> np.ndarray:
 def final_attitude_error(traj, c):
     """Angle (rad) between the vehicle attitude at the selection's last step and the goal
     attitude of ``task`` (a vehicle_position task): ``arccos((tr(wRgᵀ wRv) − 1)/2)``."""
-    from .tasks import rot
+    from hqp.robots.transforms import rot
 
     idx = np.flatnonzero(_mask(traj, c))
     if idx.size == 0:
@@ -197,7 +197,7 @@ def _series(column_of):
 
 
 def _attitude_error_series(traj, c):
-    from .tasks import rot
+    from hqp.robots.transforms import rot
 
     idx = np.flatnonzero(_mask(traj, c))
     goal = rot(*np.asarray(traj.task_params[c.task]["goal"], float)[3:])

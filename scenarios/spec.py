@@ -16,6 +16,7 @@ import numpy as np
 import yaml
 
 import hqp
+from hqp.validation import real_array
 
 from .criteria import METRICS, Criterion
 from .mission import Action, Condition
@@ -190,8 +191,8 @@ def _positive(err, key, value) -> float:
 
 def _vector(err, key, value, size) -> np.ndarray:
     try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+        v = real_array("", value)
+    except hqp.HqpError:
         raise err(key, f"must be a list of numbers, got {value!r}") from None
     if v.ndim != 1 or (size is not None and v.size != size):
         raise err(key, f"must have {size} numbers, got {np.size(v)}")

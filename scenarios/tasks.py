@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from hqp.robots.transforms import homogeneous, rot
 
 import hqp
 from hqp.bells import dec, inc
@@ -45,32 +46,6 @@ class Context:
     model: object  # robots model
     altitude: float = np.inf  # the sensor's projected altitude a (m); inf when no hit
     nu_measured: np.ndarray | None = None  # measured vehicle velocity [v; ω] in <v> (Q10)
-
-
-def _homogeneous(position, rpy) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = rot(*rpy)
-    T[:3, 3] = position
-    return T
-
-
-def rot(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """``Rz(yaw) Ry(pitch) Rx(roll)``."""
-    cr, sr, cp, sp, cy, sy = (
-        np.cos(roll),
-        np.sin(roll),
-        np.cos(pitch),
-        np.sin(pitch),
-        np.cos(yaw),
-        np.sin(yaw),
-    )
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 #: Below this internal activation an inequality task's QP bound is dropped (the relaxation
@@ -202,7 +177,7 @@ class ToolPosition(UVMSTask):
 
     def __init__(self, name, nv, **params):
         super().__init__(name, nv, **params)
-        self.wTg = _homogeneous(self.goal_position, self.goal_rpy)
+        self.wTg = homogeneous(rot(*self.goal_rpy), self.goal_position)
 
     def evaluate(self, ctx, scale=1.0):
         kin = ctx.kin
@@ -235,7 +210,7 @@ class VehiclePosition(UVMSTask):
                 f"task {name!r}: components must be both, linear or angular, "
                 f"got {self.components!r}"
             )
-        self.wTg = _homogeneous(self.goal[:3], self.goal[3:])
+        self.wTg = homogeneous(rot(*self.goal[3:]), self.goal[:3])
 
     def evaluate(self, ctx, scale=1.0):
         kin = ctx.kin

@@ -10,18 +10,19 @@ from __future__ import annotations
 import pytest
 
 import hqp
+from hqp.backends import PREFERRED_BACKENDS, resolve_backend
 
-#: The backends the suite must exercise (qpsolvers names).
-CANDIDATE_BACKENDS = ("osqp", "proxqp", "daqp", "quadprog")
-_ALIASES = {"proxqp": ("proxqp", "proxsuite")}
+#: The backends the suite must exercise (qpsolvers names): the project's preferred ones.
+CANDIDATE_BACKENDS = PREFERRED_BACKENDS
 
 
 def _backend_params():
-    installed = set(hqp.available_backends())
     params = []
     for name in CANDIDATE_BACKENDS:
-        names = _ALIASES.get(name, (name,))
-        present = next((a for a in names if a in installed), None)
+        try:  # names and aliases are resolved by the library, not re-listed here
+            present = resolve_backend(name)
+        except hqp.UnknownBackendError:
+            present = None
         if present is None:
             params.append(
                 pytest.param(
