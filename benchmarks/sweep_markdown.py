@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .report import fmt, table
-from .sweep_report import CONFIDENCE, DISTRIBUTIONS, _values
+from .format import fmt, table
+from .sweep_columns import CONFIDENCE, DISTRIBUTIONS, values
 
 #: Quantiles of the distribution tables.
 QUANTILES = (0.05, 0.5, 0.95)
@@ -97,7 +97,7 @@ def _quantiles(manifest: dict, rows: list[dict]) -> str:
     out = []
     for column, label in columns:
         for name in manifest["solvers"]:
-            v = _values(rows, name, column)
+            v = values(rows, name, column)
             f = v[np.isfinite(v)]
             if not f.size:
                 continue

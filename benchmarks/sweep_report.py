@@ -19,19 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from . import sweep_store
-from .runner import result_columns, write_csv
+from .results import result_columns, write_csv
 from .solvers import BenchError
-
-CONFIDENCE = 0.95
-#: The distributions drawn, as (column, axis label, file stem). The clearance is the margin to
-#: the minimum-altitude task's h_min (benchmarks.metrics) when the scenario has that task, else
-#: the smallest true clearance.
-DISTRIBUTIONS = (
-    ("clearance_margin", "clearance margin to h_min (m)", "sweep_clearance"),
-    ("min_clearance", "min clearance to the floor (m)", "sweep_clearance"),
-    ("joint_margin", "joint-limit margin (rad)", "sweep_joint_margin"),
-    ("time_to_complete_s", "time to goal (s)", "sweep_time_to_goal"),
-)
+from .sweep_columns import CONFIDENCE, DISTRIBUTIONS, values
 
 
 def wilson_interval(successes: int, runs: int, confidence: float = CONFIDENCE):
@@ -80,11 +70,6 @@ def success_table(manifest: dict, rows: list[dict]) -> list[dict]:
     return out
 
 
-def _values(rows, solver, column) -> np.ndarray:
-    v = [r.get(column) for r in rows if r["solver"] == solver]
-    return np.array([np.nan if x is None else float(x) for x in v], dtype=float)
-
-
 def figures(out: Path, manifest: dict, rows: list[dict]) -> dict[str, Path]:
     """One ECDF figure per distribution (NaN runs — e.g. goal never reached — keep the curve
     below 1: the height at the right end is the fraction of runs with a value)."""
@@ -98,11 +83,11 @@ def figures(out: Path, manifest: dict, rows: list[dict]) -> dict[str, Path]:
     for column, label, stem in DISTRIBUTIONS:
         if stem in {p.stem for p in paths.values()}:
             continue  # the clearance margin was drawn: the min clearance is its fallback only
-        if not any(np.isfinite(_values(rows, s, column)).any() for s in manifest["solvers"]):
+        if not any(np.isfinite(values(rows, s, column)).any() for s in manifest["solvers"]):
             continue
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
         for name in manifest["solvers"]:
-            v = _values(rows, name, column)
+            v = values(rows, name, column)
             finite = np.sort(v[np.isfinite(v)])
             if v.size and finite.size:
                 y = np.arange(1, finite.size + 1) / v.size
