@@ -86,8 +86,9 @@ def execute(result, tasks, stored, executor, plots, progress, log, start) -> dic
             bar.update(task.n_steps)
         bar.set_postfix_str(f"{rec.scenario} · {rec.solver}", refresh=False)
         if getattr(bar, "lines", False):
-            verdict = {True: "pass", False: "fail"}.get(rec.row.get("success"))
-            status = rec.row["error"] or verdict or "not judged"  # None: a shortened horizon
+            success = rec.row.get("success")  # None: a shortened horizon, no verdict
+            verdict = {True: "pass", False: "fail"}[success] if isinstance(success, bool) else ""
+            status = rec.row["error"] or verdict or "not judged"
             print(
                 f"[{len(outcomes)}/{len(tasks)}] {rec.scenario} · {rec.solver}: {status} "
                 f"({rec.row['wall_s']:.1f} s, {time.perf_counter() - start:.0f} s total)",
