@@ -97,4 +97,7 @@ def run(
     start = time.perf_counter()
     traj = sim.run(horizon, progress=progress)
     wall = time.perf_counter() - start
-    return RunResult(sc, solver, traj, summarize(sc, solver, traj, wall), wall)
+    from .judge import judge_summary  # comparisons run their baseline mission (docs/fidelity.md)
+
+    summary = judge_summary(summarize(sc, solver, traj, wall), sc, traj, solver)
+    return RunResult(sc, solver, traj, summary, wall)

@@ -178,9 +178,7 @@ def _run(args: argparse.Namespace) -> int:
     summary = summarize(scenario, args.solver, traj, wall)
     summary["scenario_file"] = str(scenario.path.resolve())  # for `hqp replay`
     # comparisons run their baseline mission; a shortened horizon is not judged (docs/fidelity.md)
-    summary["criteria"] = judge.evaluate_all(scenario, traj, args.solver)
-    summary["judged"] = judge.judged(traj, scenario.duration, scenario.dt)
-    summary["passed"] = all(c["passed"] for c in summary["criteria"])
+    judge.judge_summary(summary, scenario, traj, args.solver)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     if args.plots:
         from .plots import plot_run
