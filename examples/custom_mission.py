@@ -11,11 +11,11 @@ class Depth(UVMSTask):
 
     defaults = {"target": -38.0, "gain": 0.5}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         J = np.asarray(ctx.kin.altitude_jacobian, float).reshape(1, -1)
         z = float(ctx.kin.wTv[2, 3])
         error = abs(self.target - z)
-        return self._equality(J, [self.gain * (self.target - z)], [1.0], scale), error
+        return self._equality(J, [self.gain * (self.target - z)], [1.0], phase), error
 
 
 TASK_TYPES["depth"] = Depth

@@ -89,8 +89,9 @@ class UVMSTask:
         for key, value in {**self.defaults, **params}.items():
             setattr(self, key, np.asarray(value, float) if isinstance(value, list) else value)
 
-    def evaluate(self, ctx: Context, scale: float = 1.0) -> tuple[hqp.Task, float]:
-        """The task rows at this step (activation × ``scale``) and its error (for logging)."""
+    def evaluate(self, ctx: Context, phase: float = 1.0) -> tuple[hqp.Task, float]:
+        """The task rows at this step and the task's value (for logging and triggers); ``phase`` is
+        the sequencing activation a_p of a transition (iCAT), multiplying the activation."""
         raise NotImplementedError
 
     # helpers ------------------------------------------------------------------------------------
@@ -113,13 +114,13 @@ class UVMSTask:
         return J
 
     # The rows are built here from the model: trusted construction skips re-validating them.
-    def _equality(self, J, xdot, activation, scale):
-        a = np.minimum(np.maximum(np.asarray(activation, float) * scale, 0.0), 1.0)
+    def _equality(self, J, xdot, activation, phase):
+        a = np.minimum(np.maximum(np.asarray(activation, float) * phase, 0.0), 1.0)
         b = np.asarray(xdot, float).reshape(-1)
         return hqp.Equality.trusted(J, b, name=self.name, activation=a, icat=self.icat)
 
-    def _inequality(self, J, lower, upper, xdot, activation, scale):
-        a = np.minimum(np.maximum(np.asarray(activation, float) * scale, 0.0), 1.0)
+    def _inequality(self, J, lower, upper, xdot, activation, phase):
+        a = np.minimum(np.maximum(np.asarray(activation, float) * phase, 0.0), 1.0)
         return hqp.Inequality.trusted(
             J, lower, upper, name=self.name, reference=xdot, activation=a, icat=self.icat
         )
@@ -132,14 +133,14 @@ class Manipulability(UVMSTask):
     defaults = {"gain": 0.1, "target": 0.12, "mu_low": 0.02, "mu_high": 0.05}
     icat = (1e-6, 1e-4, 10.0)
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         mu = ctx.kin.manipulability
         J = np.asarray(ctx.kin.manipulability_jacobian, float).reshape(1, -1)
         a = dec(self.mu_low, self.mu_high, 0.0, 1.0, mu)
         xdot = self.gain * (self.target - mu)
         relax = self.gain * (self.mu_high - self.mu_low)
         lower = banded_bound(xdot, a, relax, "lower")
-        return self._inequality(J, lower, None, xdot, [a], scale), mu
+        return self._inequality(J, lower, None, xdot, [a], phase), mu
 
 
 class HorizontalAttitude(UVMSTask):
@@ -152,16 +153,16 @@ class HorizontalAttitude(UVMSTask):
 
     defaults = {"gain": 0.1, "phi_low": 0.025, "phi_high": 0.1}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         phi = reduced_versor_lemma(ctx.kin.wRv.T @ E_Z, E_Z)
         tilt = float(np.linalg.norm(phi))
         a = inc(self.phi_low, self.phi_high, 0.0, 1.0, tilt)
         if tilt <= DIRECTION_EPS:
-            return self._inequality(self._vehicle_rows(), None, None, 0.0, [a], scale), tilt
+            return self._inequality(self._vehicle_rows(), None, None, 0.0, [a], phase), tilt
         xdot = -self.gain * tilt
         upper = banded_bound(xdot, a, self.gain * (self.phi_high - self.phi_low), "upper")
         J = self._vehicle_rows(ang=phi / tilt)
-        return self._inequality(J, None, upper, xdot, [a], scale), tilt
+        return self._inequality(J, None, upper, xdot, [a], phase), tilt
 
 
 class ToolPosition(UVMSTask):
@@ -179,7 +180,7 @@ class ToolPosition(UVMSTask):
         super().__init__(name, nv, **params)
         self.wTg = homogeneous(rot(*self.goal_rpy), self.goal_position)
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
         vTg = np.linalg.inv(kin.wTv) @ self.wTg
         ang, lin = cart_error(vTg, kin.vTt)
@@ -187,7 +188,7 @@ class ToolPosition(UVMSTask):
             [saturate(self.gain * ang, self.saturation), saturate(self.gain * lin, self.saturation)]
         )
         error = float(np.linalg.norm(self.wTg[:3, 3] - kin.wTt[:3, 3]))
-        return self._equality(kin.tool_jacobian, xdot, np.ones(6), scale), error
+        return self._equality(kin.tool_jacobian, xdot, np.ones(6), phase), error
 
 
 class VehiclePosition(UVMSTask):
@@ -212,7 +213,7 @@ class VehiclePosition(UVMSTask):
             )
         self.wTg = homogeneous(rot(*self.goal[3:]), self.goal[:3])
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
         ang, lin = cart_error(self.wTg, kin.wTv)
         xdot_lin = saturate(self.gain * lin, self.saturation_linear)
@@ -225,7 +226,7 @@ class VehiclePosition(UVMSTask):
         J = np.vstack([rows[k][0] for k in keys])
         xdot = np.concatenate([rows[k][1] for k in keys])
         error = float(np.linalg.norm(lin))
-        return self._equality(J, xdot, np.ones(J.shape[0]), scale), error
+        return self._equality(J, xdot, np.ones(J.shape[0]), phase), error
 
 
 class MinimumAltitude(UVMSTask):
@@ -248,16 +249,16 @@ class MinimumAltitude(UVMSTask):
         "saturation": float("inf"),
     }
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         a = ctx.altitude
         J = np.asarray(ctx.kin.altitude_jacobian, float).reshape(1, -1)
         if not np.isfinite(a):  # no floor in sensor range: nothing to keep away from
-            return self._inequality(J, None, None, 0.0, [0.0], scale), a
+            return self._inequality(J, None, None, 0.0, [0.0], phase), a
         h = self.h_min + self.buffer
         act = dec(h, h + self.delta, 0.0, 1.0, a)
         xdot = min(self.gain * (self.h_min - a) + self.bias, self.saturation)
         lower = banded_bound(xdot, act, self.gain * self.delta, "lower")
-        return self._inequality(J, lower, None, xdot, [act], scale), a
+        return self._inequality(J, lower, None, xdot, [act], phase), a
 
 
 class Altitude(UVMSTask):
@@ -265,12 +266,12 @@ class Altitude(UVMSTask):
 
     defaults = {"gain": 0.5, "target": 0.0, "saturation": 0.5}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         a = ctx.altitude
         J = np.asarray(ctx.kin.altitude_jacobian, float).reshape(1, -1)
         err = (self.target - a) if np.isfinite(a) else -self.saturation / max(self.gain, 1e-12)
         xdot = float(np.clip(self.gain * err, -self.saturation, self.saturation))
-        return self._equality(J, [xdot], [1.0], scale), a
+        return self._equality(J, [xdot], [1.0], phase), a
 
 
 class _TargetTask(UVMSTask):
@@ -298,12 +299,12 @@ class AlignmentToTarget(_TargetTask):
         "theta_high": 0.05,
     }
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
         d, dist = self._horizontal(ctx)
         J = np.zeros((1, self.nv))
         if dist < DIRECTION_EPS:
-            return self._inequality(J, None, None, 0.0, [0.0], scale), 0.0
+            return self._inequality(J, None, None, 0.0, [0.0], phase), 0.0
         rho = reduced_versor_lemma(kin.wRv[:, 0], d / dist)
         theta = float(np.linalg.norm(rho))
         if theta > DIRECTION_EPS:
@@ -316,7 +317,7 @@ class AlignmentToTarget(_TargetTask):
         a = inc(self.theta_low, self.theta_high, 0.0, 1.0, theta)
         relax = self.gain * (self.theta_high - self.theta_low)
         upper = banded_bound(xdot, a, relax, "upper")
-        return self._inequality(J, None, upper, xdot, [a], scale), theta
+        return self._inequality(J, None, upper, xdot, [a], phase), theta
 
 
 class DistanceToTarget(_TargetTask):
@@ -327,7 +328,7 @@ class DistanceToTarget(_TargetTask):
 
     defaults = {"target": [0.0, 0.0, 0.0], "r_goal": 1.2, "r_max": 1.4, "delta": 0.2, "gain": 0.3}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         d, r = self._horizontal(ctx)
         J = np.zeros((1, self.nv))
         if r > DIRECTION_EPS:
@@ -335,7 +336,7 @@ class DistanceToTarget(_TargetTask):
         xdot = self.gain * (self.r_goal - r)
         a = inc(self.r_max - self.delta, self.r_max, 0.0, 1.0, r)
         upper = banded_bound(xdot, a, self.gain * self.delta, "upper")
-        return self._inequality(J, None, upper, xdot, [a], scale), r
+        return self._inequality(J, None, upper, xdot, [a], phase), r
 
 
 class VehicleNullVelocity(UVMSTask):
@@ -343,9 +344,9 @@ class VehicleNullVelocity(UVMSTask):
 
     defaults = {}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         J = self._selection(self.n_arm, 6)
-        return self._equality(J, np.zeros(6), np.ones(6), scale), 0.0
+        return self._equality(J, np.zeros(6), np.ones(6), phase), 0.0
 
 
 class JointLimits(UVMSTask):
@@ -356,7 +357,7 @@ class JointLimits(UVMSTask):
 
     defaults = {"gain": 0.5, "delta": 0.1}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         q, lo, hi = ctx.kin.q, ctx.model.jlmin, ctx.model.jlmax
         J = self._selection(0, self.n_arm)
         a_lo = dec(lo, lo + self.delta, 0.0, 1.0, q)
@@ -368,7 +369,7 @@ class JointLimits(UVMSTask):
         lower_arr = np.array([-np.inf if b is None else b for b in lower])
         upper_arr = np.array([np.inf if b is None else b for b in upper])
         margin = float(np.min(np.minimum(q - lo, hi - q)))
-        return self._inequality(J, lower_arr, upper_arr, xdot, a_lo + a_hi, scale), margin
+        return self._inequality(J, lower_arr, upper_arr, xdot, a_lo + a_hi, phase), margin
 
 
 class PreferredArmShape(UVMSTask):
@@ -379,12 +380,12 @@ class PreferredArmShape(UVMSTask):
 
     defaults = {"gain": 0.2, "q_pref": None}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         q_pref = ctx.model.q_pref if self.q_pref is None else np.asarray(self.q_pref, float)
         k = q_pref.size
         J = self._selection(0, k)
         err = q_pref - ctx.kin.q[:k]
-        return self._equality(J, self.gain * err, np.ones(k), scale), float(np.linalg.norm(err))
+        return self._equality(J, self.gain * err, np.ones(k), phase), float(np.linalg.norm(err))
 
 
 class VehicleVelocityConstraint(UVMSTask):
@@ -392,13 +393,13 @@ class VehicleVelocityConstraint(UVMSTask):
 
     defaults = {}
 
-    def evaluate(self, ctx, scale=1.0):
+    def evaluate(self, ctx, phase=1.0):
         if ctx.nu_measured is None:
             raise hqp.ConfigurationError(
                 f"task {self.name!r} needs a measured vehicle velocity (coordination scheme only)"
             )
         J = self._selection(self.n_arm, 6)
-        return self._equality(J, ctx.nu_measured, np.ones(6), scale), 0.0
+        return self._equality(J, ctx.nu_measured, np.ones(6), phase), 0.0
 
 
 #: Task types a scenario file may name.
