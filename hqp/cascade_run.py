@@ -64,26 +64,26 @@ class _Run:
 
     def _closed_form(self, k: int, rows: _UnitRows):
         """Least-squares step of the equality rows in ``Z`` and the nullspace that remains."""
-        A, x, Z = rows.A, self.x, self.Z
-        if A.shape[0] == 0:
+        E, x, Z = rows.E, self.x, self.Z
+        if E.shape[0] == 0:
             return x, None
-        r = rows.a_target - A @ x  # residual of unit rows
+        r = rows.e_target - E @ x  # residual of unit rows
         if self.solver.damping > 0:
             return self._damped_step(rows, r)
-        U, s, Vt = np.linalg.svd(A @ Z, full_matrices=True)
+        U, s, Vt = np.linalg.svd(E @ Z, full_matrices=True)
         rank = self._rank(k, s)
-        if rank == A.shape[0]:  # independent rows: the exact solve, whatever their weights
+        if rank == E.shape[0]:  # independent rows: the exact solve, whatever their weights
             t = U[:, :rank].T @ r
         else:  # dependent rows: weighted least squares, row-wise stable
-            w = rows.a_norm
+            w = rows.e_norm
             t = graded_lstsq(w[:, None] * U[:, :rank], w * r, self.num.lstsq_rcond)
         step = Vt[:rank].T @ (t / s[:rank])
         return x + Z @ step, Vt[rank:].T
 
     def _damped_step(self, rows, r):
         """``min ‖w‖² + μ‖Δẏ‖²`` on the rows with their own norms (missions' damping)."""
-        Ar, rr = rows.A * rows.a_norm[:, None], r * rows.a_norm
-        U, s, Vt = np.linalg.svd(Ar @ self.Z, full_matrices=True)
+        Er, rr = rows.E * rows.e_norm[:, None], r * rows.e_norm
+        U, s, Vt = np.linalg.svd(Er @ self.Z, full_matrices=True)
         rank = int((s > self.num.rank_tol * max(1.0, s[0])).sum()) if s.size else 0
         s, mu = s[:rank], self.solver.damping
         step = Vt[:rank].T @ ((U[:, :rank].T @ rr) * (s / (s * s + mu)))
@@ -143,11 +143,11 @@ class _Run:
 
     def _pose(self, T: np.ndarray, inv_sigma: np.ndarray, rows: _UnitRows):
         """The level's :class:`LsiProblem` around the current ``x`` and its feasible start."""
-        x, A, C = self.x, rows.A, rows.C
+        x, E, C = self.x, rows.E, rows.C
         r, mc = T.shape[1], C.shape[0]
-        blocks = [np.hstack([(A * rows.a_norm[:, None]) @ T, np.zeros((A.shape[0], mc))])]
-        f = [(rows.a_target - A @ x) * rows.a_norm]
-        if self.solver.damping > 0 and A.shape[0]:  # μ‖Δẏ‖² = μ‖Σ⁻¹u‖²
+        blocks = [np.hstack([(E * rows.e_norm[:, None]) @ T, np.zeros((E.shape[0], mc))])]
+        f = [(rows.e_target - E @ x) * rows.e_norm]
+        if self.solver.damping > 0 and E.shape[0]:  # μ‖Δẏ‖² = μ‖Σ⁻¹u‖²
             blocks.append(
                 np.hstack([np.sqrt(self.solver.damping) * np.diag(inv_sigma), np.zeros((r, mc))])
             )
@@ -174,7 +174,7 @@ class _Run:
         Directions of ``Z`` that nothing touches are flat: a backend may return anything along
         them. Leaving them out loses nothing (the step there is zero, the minimum change).
         """
-        R = np.vstack([rows.A, rows.C, self.G]) @ self.Z
+        R = np.vstack([rows.E, rows.C, self.G]) @ self.Z
         norms = row_norms(R)
         R = R[norms > self.num.rank_tol]
         if R.shape[0] == 0:
@@ -192,7 +192,7 @@ class _Run:
         Jacobian) is as long as any other, so the backends' tolerances and the KKT
         certificate weigh every direction alike instead of overlooking the weak one.
         """
-        R = np.vstack([rows.A, rows.C, self.G]) @ Zr
+        R = np.vstack([rows.E, rows.C, self.G]) @ Zr
         _, s, Vt = np.linalg.svd(R, full_matrices=False)
         inv_sigma = 1.0 / s
         return Zr @ (Vt.T * inv_sigma), inv_sigma
@@ -223,7 +223,7 @@ class _Run:
         w = interval_residual(y, rows.c_lo, rows.c_up)
         scale = _norm(self.x)
         pinned = np.abs(w) > self.num.active_tol * scale
-        self._restrict_nullspace(k, np.vstack([rows.A, rows.C[pinned]]))
+        self._restrict_nullspace(k, np.vstack([rows.E, rows.C[pinned]]))
         free = ~pinned
         self._lock_inequalities(rows.C[free], rows.c_lo[free], rows.c_up[free])
 
@@ -263,7 +263,7 @@ class _Run:
 
 
 class _UnitRows:
-    """A level's rows divided by their norms: equality rows ``A ẏ = a_target`` (equality tasks
+    """A level's rows divided by their norms: equality rows ``E ẏ = e_target`` (equality tasks
     and ``lower == upper`` rows) and inequality rows ``c_lo ≤ C ẏ ≤ c_up``. Zero rows and rows
     with two infinite bounds constrain nothing and are left out."""
 
@@ -273,9 +273,9 @@ class _UnitRows:
         eq = (level.is_equality | (level.lower == level.upper)) & nonzero
         ineq = ~eq & nonzero & (np.isfinite(level.lower) | np.isfinite(level.upper))
         J = level.J
-        self.A = J[eq] / norms[eq, None]
-        self.a_norm = norms[eq]
-        self.a_target = level.lower[eq] / norms[eq]
+        self.E = J[eq] / norms[eq, None]
+        self.e_norm = norms[eq]
+        self.e_target = level.lower[eq] / norms[eq]
         self.C = J[ineq] / norms[ineq, None]
         self.c_norm = norms[ineq]
         self.c_lo = level.lower[ineq] / norms[ineq]
