@@ -70,8 +70,7 @@ class RunResult:
             raise hqp.ConfigurationError(problem)
         make_output_folder(out)
         write_trajectory_csv(self.trajectory, out / "trajectory.csv")
-        summary = dict(self.summary, scenario_file=str(self.scenario.path.resolve()))
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
+        (out / "summary.json").write_text(json.dumps(self.summary, indent=2))
         return out
 
 
@@ -97,7 +96,4 @@ def run(
     start = time.perf_counter()
     traj = sim.run(horizon, progress=progress)
     wall = time.perf_counter() - start
-    from .judge import judge_summary  # comparisons run their baseline mission (docs/fidelity.md)
-
-    summary = judge_summary(summarize(sc, solver, traj, wall), sc, traj, solver)
-    return RunResult(sc, solver, traj, summary, wall)
+    return RunResult(sc, solver, traj, summarize(sc, solver, traj, wall), wall)

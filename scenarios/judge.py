@@ -12,7 +12,7 @@ from .criteria import judged
 from .simulator import Simulation
 from .solvers import make_solver
 
-__all__ = ["evaluate_all", "judge_summary", "judged", "run_baseline"]
+__all__ = ["evaluate_all", "judged", "run_baseline"]
 
 
 def evaluate_all(scenario, traj, solver: str | None = None, baselines=None) -> list[dict]:
@@ -32,12 +32,3 @@ def run_baseline(name: str, solver: str, traj, dt: float):
     """Run scenario ``name`` with ``solver`` for as long as ``traj`` lasted."""
     duration = traj.columns["t"].size * dt
     return Simulation(spec.load(name), make_solver(solver)).run(duration)
-
-
-def judge_summary(summary: dict, scenario, traj, solver: str) -> dict:
-    """``summary`` (of :func:`hqp.scenarios.report.summarize`) with every criterion judged as
-    :func:`evaluate_all` judges it, and whether the run's horizon allows a verdict."""
-    summary["criteria"] = evaluate_all(scenario, traj, solver)
-    summary["judged"] = judged(traj, scenario.duration, scenario.dt)
-    summary["passed"] = all(c["passed"] for c in summary["criteria"])
-    return summary

@@ -25,7 +25,7 @@ import numpy as np
 
 import hqp
 
-from . import schema
+from . import judge, schema
 from .simulator import Trajectory
 from .solvers import parse
 
@@ -171,20 +171,23 @@ def _trajectory(raw: dict[str, np.ndarray], facts: dict) -> Trajectory:
 
 
 def summarize(scenario, solver: str, traj: Trajectory, wall_time: float) -> dict:
-    """``summary.json``: outcome, criteria, timing and the solver with its backend."""
-    criteria = [c.evaluate(traj) for c in scenario.criteria]
+    """``summary.json``: outcome, criteria, timing and the solver with its backend. Criteria are
+    judged as :func:`judge.evaluate_all` judges them (comparisons run their baseline mission);
+    a run on a shortened horizon is not judged (``judged`` false)."""
+    criteria = judge.evaluate_all(scenario, traj, solver)
     step = traj.columns["step_time"]
     solve = traj.columns["solve_time"]
     name = parse(solver)
     return {
         "scenario": scenario.name,
         "title": scenario.title,
-        "scenario_file": str(scenario.path),
+        "scenario_file": str(scenario.path.resolve()),  # for `hqp replay`
         "solver": name.label,
         "method": name.method,
         "backend": name.backend or "",
         "damping": name.damping,
         "passed": all(c["passed"] for c in criteria),
+        "judged": judge.judged(traj, scenario.duration, scenario.dt),
         "criteria": criteria,
         "steps": int(step.size),
         "simulated_time": float(traj.columns["t"][-1] + scenario.dt) if step.size else 0.0,

@@ -9,6 +9,10 @@ from importlib import metadata
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: What a file citing material outside the repository would contain: the folder beside the
+#: checkout and the section marks of the external specification (built from parts so that
+#: this file does not match its own search).
+OUTSIDE_REFERENCES = ("/".join(["..", "sh" + "ared"]), '"sh' + 'ared"', "SP" + "EC §")
 
 
 def test_the_wheel_holds_only_the_hqp_top_level_name(tmp_path):
@@ -52,7 +56,7 @@ def test_the_cli_sub_commands_come_from_entry_points():
     assert {"scenarios", "bench"} <= names
 
 
-def test_no_file_of_the_repository_refers_to_the_shared_folder_beside_it():
+def test_no_file_of_the_repository_refers_to_material_outside_it():
     offenders = []
     for path in ROOT.rglob("*"):
         if (
@@ -62,9 +66,8 @@ def test_no_file_of_the_repository_refers_to_the_shared_folder_beside_it():
         ):
             continue
         text = path.read_text(errors="ignore")
-        if "../shared" in text or '"shared"' in text or "SPEC §" in text:
-            if path.name != Path(__file__).name:
-                offenders.append(str(path.relative_to(ROOT)))
+        if any(pattern in text for pattern in OUTSIDE_REFERENCES):
+            offenders.append(str(path.relative_to(ROOT)))
     assert offenders == []
 
 
