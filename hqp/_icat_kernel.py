@@ -22,14 +22,14 @@ def reg_pinv_sym(M, lam, thr):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def task(a, J, Q, rho, xdot, lam, thr, eta):  # pragma: no cover - compiled
+def task(a, J, Q, rho, xdot, lam, thr, priority_weight):  # pragma: no cover - compiled
     """One iCAT task (docs/icat.md), as :func:`hqp.icat.icat_task`: the new ``(Q, ρ)``."""
     n = Q.shape[0]
     X = J @ Q
     XtAA = X.T * (a * a)
     base = XtAA @ X + (X.T * ((1.0 - a) * a)) @ X
     I_Q = np.eye(n) - Q
-    P1 = reg_pinv_sym(base + eta * (I_Q.T @ I_Q), lam, thr) @ XtAA
+    P1 = reg_pinv_sym(base + priority_weight * (I_Q.T @ I_Q), lam, thr) @ XtAA
     P2 = reg_pinv_sym(base, lam, thr) @ XtAA
     QP2W = Q @ P2 @ (X @ P1)
     rho_new = rho - QP2W @ (J @ rho) + QP2W @ xdot

@@ -43,19 +43,20 @@ def reg_pinv(M, lam: float, threshold: float) -> np.ndarray:
     return (Vt.T * s_inv) @ U.T
 
 
-def icat_pinv(X, A, Q, lam: float, threshold: float, eta: float) -> np.ndarray:
+def icat_pinv(X, A, Q, lam: float, threshold: float, priority_weight: float) -> np.ndarray:
     """iCAT pseudo-inverse ``P(X, A, Q, λ, thr, η)`` of docs/icat.md (``A`` diagonal as a
-    vector)."""
+    vector). ``priority_weight`` is η, the weight of ``η‖(I − Q)ẏ‖²``: the cost of moving along
+    directions that the higher levels already use."""
     X = np.asarray(X, dtype=float)
     a = _diagonal(A, X.shape[0])
     n = X.shape[1]
     I_Q = np.eye(n) - Q
     XtAA = X.T * (a * a)
-    M = XtAA @ X + (X.T * ((1.0 - a) * a)) @ X + eta * (I_Q.T @ I_Q)
+    M = XtAA @ X + (X.T * ((1.0 - a) * a)) @ X + priority_weight * (I_Q.T @ I_Q)
     return reg_pinv(M, lam, threshold) @ XtAA
 
 
-def icat_task(A, J, Q, rho, xdot, lam=1e-4, threshold=1e-2, eta=10.0):
+def icat_task(A, J, Q, rho, xdot, lam=1e-4, threshold=1e-2, priority_weight=10.0):
     """One iCAT task: returns the updated ``(Q, ρ)`` (docs/icat.md). ``A``: vector or m×m
     diagonal."""
     J = np.asarray(J, dtype=float)
@@ -70,8 +71,8 @@ def icat_task(A, J, Q, rho, xdot, lam=1e-4, threshold=1e-2, eta=10.0):
         )
     a = _diagonal(A, m)
     X = J @ Q
-    P1 = icat_pinv(X, a, Q, lam, threshold, eta)
-    P2 = icat_pinv(X, a, np.eye(n), lam, threshold, eta)
+    P1 = icat_pinv(X, a, Q, lam, threshold, priority_weight)
+    P2 = icat_pinv(X, a, np.eye(n), lam, threshold, priority_weight)
     W = X @ P1
     QP2W = Q @ P2 @ W
     rho_new = rho - QP2W @ (J @ rho) + QP2W @ xdot
@@ -114,12 +115,12 @@ class ICAT:
         stacked = [hierarchy.stack(level) for level in levels]
         Q, rho = np.eye(n), np.zeros(n)
         for k, level in enumerate(stacked, start=1):
-            lam, thr, eta = _level_params(k, level)
+            lam, thr, priority_weight = _level_params(k, level)
             a = np.concatenate([t.activation for t in level.tasks])
             xdot = np.concatenate([t.reference for t in level.tasks])
-            Q, rho = icat_task(a, level.J, Q, rho, xdot, lam, thr, eta)
-        lam, thr, eta = self.damping
-        Q, rho = icat_task(np.ones(n), np.eye(n), Q, rho, np.zeros(n), lam, thr, eta)
+            Q, rho = icat_task(a, level.J, Q, rho, xdot, lam, thr, priority_weight)
+        lam, thr, priority_weight = self.damping
+        Q, rho = icat_task(np.ones(n), np.eye(n), Q, rho, np.zeros(n), lam, thr, priority_weight)
         return Solution(
             x=rho,
             slacks=[s.residual(rho) for s in stacked],

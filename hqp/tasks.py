@@ -99,10 +99,12 @@ def _activation(task: str, value, m: int) -> np.ndarray:
 def _icat_params(task: str, value) -> tuple[float, float, float]:
     if value is DEFAULT_ICAT_PARAMS:
         return value
-    lam, thr, eta = (float(v) for v in value)
-    if not (np.isfinite([lam, thr, eta]).all() and lam >= 0 and thr > 0 and eta >= 0):
-        raise BoundsError(f"task {task!r}: icat parameters (λ, threshold, η) invalid: {value}")
-    return lam, thr, eta
+    lam, thr, weight = (float(v) for v in value)
+    if not (np.isfinite([lam, thr, weight]).all() and lam >= 0 and thr > 0 and weight >= 0):
+        raise BoundsError(
+            f"task {task!r}: icat parameters (λ, threshold, priority_weight η) invalid: {value}"
+        )
+    return lam, thr, weight
 
 
 @dataclass(frozen=True, eq=False)
