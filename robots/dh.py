@@ -24,6 +24,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from .errors import ShapeError
 from .transforms import matrix_to_rpy
 
 
@@ -72,7 +73,7 @@ def dh_forward(rows: Sequence[DHRow], q: Sequence[float]) -> np.ndarray:
     A plain reference implementation, used to check the URDF translation (not on the hot path).
     """
     if len(q) != len(rows):
-        raise ValueError(f"expected {len(rows)} joint values, got {len(q)}")
+        raise ShapeError(f"expected {len(rows)} joint values, got {len(q)}")
     T = np.eye(4)
     for row, theta in zip(rows, q, strict=True):
         T = T @ row.transform(float(theta))
@@ -142,6 +143,46 @@ MATERIALS_XML = (
 )
 
 
+def _joint_xml(
+    prefix: str, i: int, parent: str, link: str, offset: np.ndarray, limits, nominal
+) -> str:
+    """Revolute joint ``{prefix}joint{i}`` about z, at ``offset`` in ``parent``."""
+    lower, upper = limits
+    effort, velocity = nominal
+    return (
+        f'  <joint name="{prefix}joint{i}" type="revolute">{origin_xml(offset)}'
+        f'<parent link={quoteattr(parent)}/><child link={quoteattr(link)}/><axis xyz="0 0 1"/>'
+        f'<limit lower="{fmt_float(lower)}" upper="{fmt_float(upper)}" '
+        f'effort="{fmt_float(effort)}" velocity="{fmt_float(velocity)}"/></joint>'
+    )
+
+
+def _dh_link_xml(link: str, row: DHRow, link_radius: float) -> str:
+    """Link drawn as a joint housing and the two DH offsets ``d`` (along z) and ``a`` (along x)."""
+    elbow = np.array([0.0, 0.0, row.d])
+    tip = np.array([row.a, 0.0, row.d])
+    visuals = [
+        _cylinder_visual(np.array([0, 0, -0.06]), np.array([0, 0, 0.06]), 0.065, "arm_orange"),
+        _cylinder_visual(np.zeros(3), elbow, link_radius, "arm_grey"),
+        _cylinder_visual(elbow, tip, link_radius, "arm_grey"),
+    ]
+    return _link_xml(link, visuals)
+
+
+def _end_xml(parent: str, offset: np.ndarray, flange_link: str, tool_link, eTt) -> list[str]:
+    """The flange (DH frame n, fixed at ``offset`` in ``parent``) and the optional tool."""
+    flange = [_cylinder_visual(np.array([0, 0, -0.02]), np.zeros(3), 0.04, "arm_orange")]
+    parts = [
+        _link_xml(flange_link, flange),
+        fixed_joint_xml(f"{flange_link}_joint", parent, flange_link, offset),
+    ]
+    if tool_link is not None:
+        eTt_ = np.eye(4) if eTt is None else np.asarray(eTt, float)
+        parts.append(_link_xml(tool_link, []))
+        parts.append(fixed_joint_xml(f"{tool_link}_joint", flange_link, tool_link, eTt_))
+    return parts
+
+
 def dh_chain_xml(
     rows: Sequence[DHRow],
     lower: Sequence[float] | np.ndarray,
@@ -167,43 +208,18 @@ def dh_chain_xml(
     """
     n = len(rows)
     if len(lower) != n or len(upper) != n:
-        raise ValueError(f"need {n} lower and upper limits, got {len(lower)} and {len(upper)}")
+        raise ShapeError(f"need {n} lower and upper limits, got {len(lower)} and {len(upper)}")
     base = base_link or f"{prefix}base"
-    parts: list[str] = [
-        _link_xml(
-            base,
-            [_cylinder_visual(np.zeros(3), np.array([0, 0, 0.05]), 0.09, "arm_grey")],
-        )
-    ]
+    housing = _cylinder_visual(np.zeros(3), np.array([0, 0, 0.05]), 0.09, "arm_grey")
+    parts: list[str] = [_link_xml(base, [housing])]
     parent, offset = base, np.eye(4)
     for i, row in enumerate(rows, start=1):
         link = f"{prefix}link{i}"
-        elbow = np.array([0.0, 0.0, row.d])
-        tip = np.array([row.a, 0.0, row.d])
-        visuals = [
-            _cylinder_visual(np.array([0, 0, -0.06]), np.array([0, 0, 0.06]), 0.065, "arm_orange"),
-            _cylinder_visual(np.zeros(3), elbow, link_radius, "arm_grey"),
-            _cylinder_visual(elbow, tip, link_radius, "arm_grey"),
-        ]
-        parts.append(_link_xml(link, visuals))
-        parts.append(
-            f'  <joint name="{prefix}joint{i}" type="revolute">{origin_xml(offset)}'
-            f'<parent link={quoteattr(parent)}/><child link={quoteattr(link)}/><axis xyz="0 0 1"/>'
-            f'<limit lower="{fmt_float(lower[i - 1])}" upper="{fmt_float(upper[i - 1])}" '
-            f'effort="{fmt_float(effort)}" velocity="{fmt_float(velocity)}"/></joint>'
-        )
+        parts.append(_dh_link_xml(link, row, link_radius))
+        limits = (lower[i - 1], upper[i - 1])
+        parts.append(_joint_xml(prefix, i, parent, link, offset, limits, (effort, velocity)))
         parent, offset = link, row.constant_transform()
-    parts.append(
-        _link_xml(
-            flange_link,
-            [_cylinder_visual(np.array([0, 0, -0.02]), np.zeros(3), 0.04, "arm_orange")],
-        )
-    )
-    parts.append(fixed_joint_xml(f"{flange_link}_joint", parent, flange_link, offset))
-    if tool_link is not None:
-        parts.append(_link_xml(tool_link, []))
-        eTt_ = np.eye(4) if eTt is None else np.asarray(eTt, float)
-        parts.append(fixed_joint_xml(f"{tool_link}_joint", flange_link, tool_link, eTt_))
+    parts.extend(_end_xml(parent, offset, flange_link, tool_link, eTt))
     return "\n".join(parts)
 
 

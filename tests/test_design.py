@@ -16,7 +16,6 @@ MAX_FUNCTION_LINES = 60
 #: Known excesses in other issues' files, each to be removed by its owner; the test fails when
 #: an entry is no longer needed, so that the list only shrinks.
 KNOWN_LONG = {
-    "robots/dh.py:dh_chain_xml",  # issue 9
     "robots/model.py:__init__",  # issue 9
     "scenarios/tasks.py",  # issue 11
     "benchmarks/runner.py:run_bench",  # issue 13
@@ -28,9 +27,7 @@ KNOWN_LONG = {
     "hqp/_active_set.py:_primal_active_set",
     "hqp/_linalg.py:pivoted_qr",
 }
-KNOWN_CYCLES: set[frozenset[str]] = {
-    frozenset({"hqp.robots.model", "hqp.robots.kinematics"}),  # issue 9
-}
+KNOWN_CYCLES: set[frozenset[str]] = set()
 
 
 def _modules() -> dict[str, Path]:
