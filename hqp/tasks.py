@@ -257,8 +257,8 @@ class Inequality(Task):
         task = object.__new__(cls)
         _trusted_common(task, J, name, activation, icat)
         m = J.shape[0]
-        lo = np.full(m, -np.inf) if lower is None else _trusted_rows(lower, m)
-        up = np.full(m, np.inf) if upper is None else _trusted_rows(upper, m)
+        lo = _constant(-np.inf, m) if lower is None else _trusted_rows(lower, m)
+        up = _constant(np.inf, m) if upper is None else _trusted_rows(upper, m)
         ref = np.minimum(np.maximum(0.0, lo), up) if reference is None else reference
         object.__setattr__(task, "lower", lo)
         object.__setattr__(task, "upper", up)
@@ -274,15 +274,32 @@ class Inequality(Task):
 def _trusted_common(task: Task, J, name, activation, icat) -> None:
     object.__setattr__(task, "J", J)
     object.__setattr__(task, "name", name)
-    ones = activation is None
-    object.__setattr__(task, "activation", np.ones(J.shape[0]) if ones else activation)
+    m = J.shape[0]
+    object.__setattr__(task, "activation", _constant(1.0, m) if activation is None else activation)
     object.__setattr__(task, "icat", icat)
+
+
+#: Read-only constant rows (ones, ±inf) shared by trusted tasks: a control loop builds the same
+#: free bounds and full activations at every step. Read-only, so sharing cannot leak edits.
+_CONSTANTS: dict[tuple[float, int], np.ndarray] = {}
+
+
+def _constant(value: float, m: int) -> np.ndarray:
+    """A shared read-only vector of m entries ``value``."""
+    out = _CONSTANTS.get((value, m))
+    if out is None:
+        out = np.full(m, value)
+        out.setflags(write=False)
+        _CONSTANTS[value, m] = out
+    return out
 
 
 def _trusted_rows(value, m: int) -> np.ndarray:
     """``value`` as m float64 entries (an array is taken as is, a scalar repeated)."""
     if type(value) is np.ndarray and value.shape == (m,):
         return value
+    if isinstance(value, float):
+        return np.full(m, value)
     if np.ndim(value) == 0:
         return np.full(m, float(value))
     return np.asarray(value, dtype=float).reshape(m)

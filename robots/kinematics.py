@@ -5,12 +5,13 @@ Every Jacobian here acts on ``ẏ = [q̇ (n_arm); v (3, in <v>); ω (3, in <v>)]
 both (``bJe``, the tool Jacobian), as in the course code.
 
 A :class:`Kinematics` object is produced by :meth:`robots.UVMSModel.kinematics`, which runs one
-Pinocchio pass (joint Jacobians + frame placements) and copies out the flange/tool poses and
-Jacobians. Everything else is derived lazily on first access and cached on the object
+Pinocchio pass (joint Jacobians + frame placements) and copies out the tool pose and the
+flange/tool Jacobians. Everything else is derived lazily on first access and cached on the object
 (``functools.cached_property``): the control loop pays only for what its tasks read. The
-kinematic Hessian (``dbJe_dq``, ``manipulability_jacobian``) is the expensive part; it reruns
-Pinocchio from the configuration stored on the object, so it stays correct even if the model has
-computed other states since.
+manipulability gradient is in closed form from ``bJe`` (:func:`manipulability_gradient`), no
+second Pinocchio pass; Pinocchio's kinematic Hessian (``dbJe_dq``) stays available as its
+reference (it reruns Pinocchio from the configuration stored on the object, so it stays correct
+even if the model has computed other states since).
 
 Internally Pinocchio is evaluated with the free flyer at the identity, i.e. Pinocchio's world is
 ``<v>``: every arm quantity the tasks need is relative to the vehicle, and this keeps the
@@ -25,6 +26,7 @@ from functools import cached_property
 from typing import Protocol
 
 import numpy as np
+from scipy.linalg import lapack
 
 from hqp.icat import reg_pinv
 
@@ -43,9 +45,11 @@ class KinematicModel(Protocol):
     vTb: np.ndarray
     _bTv: np.ndarray
     _bRv6: np.ndarray
+    _tTe: np.ndarray
     _tool_rows_cols: tuple
 
     def _flange_jacobian_derivatives(self, q_pin: np.ndarray) -> np.ndarray: ...
+    def pinocchio_vehicle_frame_configuration(self, q: np.ndarray) -> np.ndarray: ...
 
 
 #: Pinocchio's 6-row Jacobians are [linear; angular]; ours are [angular; linear].
@@ -70,11 +74,45 @@ def regularized_pinv(
     return reg_pinv(M, lam, threshold)
 
 
+def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Column-wise cross products ``a[:, j] × b[:, j]`` of two 3 × n arrays."""
+    return a[_NEXT] * b[_PREV] - a[_PREV] * b[_NEXT]
+
+
+_NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
+def manipulability_gradient(Je: np.ndarray, X: np.ndarray, mu: float) -> np.ndarray:
+    """``Jμ_k = μ·tr(∂Je/∂q_k · Xᵀ)`` (n,) in closed form, ``X`` (6 × n) standing for ``(Je⁺)ᵀ``.
+
+    ``Je = [ω-rows; v-rows]`` is a geometric Jacobian of a chain (columns ``[z_j; v_j]``, ``z_j``
+    the joint axis, ``v_j = z_j × (p_e − p_j)``, one fixed frame). Joint ``k`` turns everything
+    after it about ``z_k``, so for ``j ≥ k``: ``∂z_j/∂q_k = z_k × z_j``, ``∂v_j/∂q_k = z_k × v_j``
+    (Jacobi identity), and for ``j < k`` only the end point moves: ``∂v_j/∂q_k = z_j × v_k``,
+    ``∂z_j/∂q_k = 0`` (the kinematic Hessian of a serial chain). With ``x_j = [xω_j; xv_j]`` the
+    columns of ``X`` and the triple product ``(a × b)·c = a·(b × c)``, the trace sums to
+
+        ``Jμ_k / μ = z_k · Σ_{j ≥ k} (z_j × xω_j + v_j × xv_j) + v_k · Σ_{j < k} (xv_j × z_j)``,
+
+    two running sums instead of the n × 6 × n Hessian. A prismatic joint (``z_j = 0``,
+    ``v_j`` its axis) fits the same formula; a joint off the flange's chain has a zero column and
+    contributes nothing (columns on the chain are in parent-before-child order, as Pinocchio
+    numbers joints). Checked against Pinocchio's Hessian and finite differences
+    (tests/test_kinematics_speed.py).
+    """
+    Z, V, Xw, Xv = Je[:3], Je[3:], X[:3], X[3:]
+    c = _cross_columns(Z, Xw) + _cross_columns(V, Xv)
+    d = _cross_columns(Xv, Z)
+    after = c[:, ::-1].cumsum(axis=1)[:, ::-1]  # Σ_{j ≥ k} c_j
+    before = d.cumsum(axis=1) - d  # Σ_{j < k} d_j
+    return mu * ((Z * after).sum(axis=0) + (V * before).sum(axis=0))
+
+
 class Kinematics:
     """Poses and task Jacobians of a UVMS at ``(η, q)``; see the module docstring.
 
-    Eager (numpy arrays): ``eta`` (6,), ``q`` (n_arm,), ``vTe`` and ``vTt`` (4×4, m).
-    Lazy, cached: ``wRv``, ``wTv``, ``vTb``, ``bTe``, ``wTt``, ``bJe``, ``dbJe_dq``,
+    Eager (numpy arrays): ``eta`` (6,), ``q`` (n_arm,), ``vTt`` (4×4, m).
+    Lazy, cached: ``vTe``, ``wRv``, ``wTv``, ``vTb``, ``bTe``, ``wTt``, ``bJe``, ``dbJe_dq``,
     ``tool_jacobian``, ``vehicle_linear_jacobian``, ``vehicle_angular_jacobian``,
     ``altitude_jacobian``, ``manipulability``, ``manipulability_jacobian``.
     """
@@ -84,23 +122,24 @@ class Kinematics:
         model: KinematicModel,
         eta: np.ndarray,
         q: np.ndarray,
-        q_pin: np.ndarray,
-        vTe: np.ndarray,
         vTt: np.ndarray,
         flange_jacobian: np.ndarray,
         tool_jacobian_pin: np.ndarray,
     ) -> None:
         self.eta = eta
         self.q = q
-        self.vTe = vTe
         self.vTt = vTt
         self._model = model
-        self._q_pin = q_pin
         # Pinocchio frame Jacobians, LOCAL_WORLD_ALIGNED in <v>: rows [v; ω], cols [ff(6); q̇]
         self._J_flange = flange_jacobian
         self._J_tool = tool_jacobian_pin
 
     # ---- poses --------------------------------------------------------------------------
+
+    @cached_property
+    def vTe(self) -> np.ndarray:
+        """Flange in the vehicle (4×4): ``vTt · tTe`` (the tool is rigid on the flange)."""
+        return self.vTt @ self._model._tTe
 
     @cached_property
     def wRv(self) -> np.ndarray:
@@ -140,12 +179,28 @@ class Kinematics:
 
     @cached_property
     def dbJe_dq(self) -> np.ndarray:
-        """``[k] = ∂bJe/∂q_k`` (n_arm × 6 × n_arm), from Pinocchio's kinematic Hessian."""
-        return self._model._flange_jacobian_derivatives(self._q_pin)
+        """``[k] = ∂bJe/∂q_k`` (n_arm × 6 × n_arm), from Pinocchio's kinematic Hessian (a second
+        Pinocchio pass: the reference of :func:`manipulability_gradient`)."""
+        model = self._model
+        return model._flange_jacobian_derivatives(
+            model.pinocchio_vehicle_frame_configuration(self.q)
+        )
+
+    @cached_property
+    def _gram_cholesky(self) -> tuple[np.ndarray, bool]:
+        """``(L, ok)``: the Cholesky factor of ``G = bJe bJeᵀ`` (LAPACK ``dpotrf``, lower) and
+        whether ``G`` is numerically positive definite (a rank-deficient ``bJe`` is not)."""
+        J = self.bJe
+        L, info = lapack.dpotrf(J @ J.T, lower=1)
+        return L, info == 0 and J.shape[0] <= J.shape[1]
 
     @cached_property
     def manipulability(self) -> float:
-        """``μ = √det(bJe bJeᵀ)`` (m³/rad³-ish mixed units, as in the course code)."""
+        """``μ = √det(bJe bJeᵀ)`` (m³/rad³-ish mixed units, as in the course code):
+        ``Π L_ii`` of the Cholesky factor, ``det`` by LU where ``G`` is not positive definite."""
+        L, ok = self._gram_cholesky
+        if ok:
+            return math.prod(L.diagonal().tolist())
         J = self.bJe
         return math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
 
@@ -154,33 +209,38 @@ class Kinematics:
         """``[Jμ, 0₁ₓ₆]`` (1 × nv), ``Jμ_k = μ·tr(∂bJe/∂q_k · bJe⁺)`` (docs/tasks.md).
 
         ``bJe⁺`` is :func:`regularized_pinv` (λ = thr = 1e-4); with the exact pseudo-inverse this
-        is the exact gradient of μ, since ``∂ log det(JJᵀ) = 2 tr(∂J · J⁺)``.
+        is the exact gradient of μ, since ``∂ log det(JJᵀ) = 2 tr(∂J · J⁺)``. The trace is summed
+        in closed form by :func:`manipulability_gradient`.
         """
         n = self._model.n_arm
         J = np.zeros((1, n + 6))
-        pinv = self._manipulability_pinv()
-        # tr(A_k P) = Σ_ij A_k[i, j] P[j, i]: one matrix-vector product over flattened slices
-        J[0, :n] = self.manipulability * (self.dbJe_dq.reshape(n, -1) @ pinv.T.reshape(-1))
+        J[0, :n] = manipulability_gradient(
+            self.bJe, self._manipulability_pinv_t(), self.manipulability
+        )
         return J
 
-    def _manipulability_pinv(self) -> np.ndarray:
-        """``bJe⁺`` as :func:`regularized_pinv` gives it, without an SVD away from singularities.
+    def _manipulability_pinv_t(self) -> np.ndarray:
+        """``(bJe⁺)ᵀ`` (m × n) as :func:`regularized_pinv` gives it, without an SVD away from
+        singularities.
 
         With ``G = bJe bJeᵀ`` (m × m) and ``μ² = det G = Π σ_i²``, the arithmetic–geometric mean
         inequality bounds the other singular values, ``Π_{i≠min} σ_i² ≤ (tr G/(m−1))^(m−1)``, so
         ``σ_min ≥ μ / (tr G/(m−1))^((m−1)/2)``. Above :data:`NORMAL_EQUATIONS_MIN_SV` no singular
         value is damped (the threshold is far below) and ``κ(G) ≤ ~4e6`` keeps the normal
-        equations ``bJe⁺ = bJeᵀ G⁻¹`` (one 6 × 6 solve) within ~1e-10 of the SVD's answer
-        (typically 1e-14). Below it: the SVD of :func:`regularized_pinv`.
+        equations ``(bJe⁺)ᵀ = G⁻¹ bJe`` (the Cholesky factor of :attr:`manipulability`, LAPACK
+        ``dpotrs``) within ~1e-10 of the SVD's answer (typically 1e-14). Below it: the SVD of
+        :func:`regularized_pinv`.
         """
         Je = self.bJe
-        m, n = Je.shape
-        if 1 < m <= n:
-            G = Je @ Je.T
-            mean = float(np.trace(G)) / (m - 1)
+        m = Je.shape[0]
+        L, ok = self._gram_cholesky
+        if ok and m > 1:
+            mean = float(np.einsum("ij,ij->", Je, Je)) / (m - 1)  # tr G = ‖bJe‖_F²
             if self.manipulability > NORMAL_EQUATIONS_MIN_SV * mean ** ((m - 1) / 2):
-                return np.linalg.solve(G, Je).T
-        return regularized_pinv(Je)
+                X, info = lapack.dpotrs(L, Je, lower=1)
+                if info == 0:
+                    return X
+        return regularized_pinv(Je).T
 
     # ---- task Jacobians (m × nv, control order) -------------------------------------------
 

@@ -5,9 +5,10 @@ docs/robots.md.
 arm from the shipped URDFs, or with another arm (``arm="panda"`` / ``"xarm7"`` / an
 :class:`~robots.catalog.ArmSpec`) mounted by :func:`robots.builder.build_uvms`.
 
-Hot path: :meth:`UVMSModel.kinematics` does one Pinocchio pass
-(``computeJointJacobians`` + ``updateFramePlacements``) on a preallocated ``pin.Data`` and
-copies out two poses and two frame Jacobians; every index array used to reorder Pinocchio's
+Hot path: :meth:`UVMSModel.kinematics` (or :meth:`UVMSModel.trusted_kinematics` for a control
+loop's own state arrays, no re-validation) does one Pinocchio pass (``computeJointJacobians`` +
+``updateFramePlacements``) on a preallocated ``pin.Data`` into a preallocated configuration and
+copies out the tool pose and two frame Jacobians; every index array used to reorder Pinocchio's
 ``[free flyer; arm]`` columns and ``[linear; angular]`` rows into the control order is built
 once here.
 """
@@ -131,21 +132,27 @@ class UVMSModel:
         self.vTb = base.placement.homogeneous.copy()
         self._bTv = inverse(self.vTb)
         self._bRv6 = np.kron(np.eye(2), self._bTv[:3, :3])  # diag(bRv, bRv)
+        self._tTe = inverse(self.eTt)  # the flange in the tool frame
 
         # Pinocchio: configuration [p; quat(x,y,z,w); q], tangent [v; ω; q̇] (free flyer first)
         self._q_pin_vehicle_at_identity = pin.neutral(model)
         self._col_order = np.concatenate((np.arange(6, self.nv), np.arange(6)))
         self._tool_rows_cols = np.ix_(ANGULAR_FIRST, self._col_order)
         self._se3_buffer = pin.neutral(model)
+        self._q_pin_buffer = pin.neutral(model)  # kinematics' configuration, overwritten
 
     # ---- kinematics -------------------------------------------------------------------------
 
     def kinematics(self, eta, q) -> Kinematics:
         """Kinematics at vehicle pose ``η = [x, y, z, roll, pitch, yaw]`` (m, rad; world z up)
         and joint angles ``q`` (n_arm,) rad. ShapeError / NonFiniteError on bad input."""
-        eta = vector("eta", eta, 6)
-        q = vector("q", q, self.n_arm)
-        q_pin = self._q_pin_vehicle_at_identity.copy()
+        return self.trusted_kinematics(vector("eta", eta, 6), vector("q", q, self.n_arm))
+
+    def trusted_kinematics(self, eta: np.ndarray, q: np.ndarray) -> Kinematics:
+        """:meth:`kinematics` without validation, for a caller that owns its state arrays (the
+        simulator): ``eta`` (6,) and ``q`` (n_arm,) finite float64 arrays, kept by the result
+        (not copied), so the caller must not modify them afterwards."""
+        q_pin = self._q_pin_buffer
         q_pin[7:] = q
         model, data = self.pin_model, self._data
         pin.computeJointJacobians(model, data, q_pin)  # includes the forward kinematics
@@ -154,12 +161,17 @@ class UVMSModel:
             self,
             eta,
             q,
-            q_pin,
-            data.oMf[self._flange_id].homogeneous,
             data.oMf[self._tool_id].homogeneous,
             pin.getFrameJacobian(model, data, self._flange_id, _LWA),
             pin.getFrameJacobian(model, data, self._tool_id, _LWA),
         )
+
+    def pinocchio_vehicle_frame_configuration(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration of joints ``q`` with the free flyer at the identity (the
+        frame :meth:`kinematics` evaluates in: Pinocchio's world is ``<v>``)."""
+        q_pin = self._q_pin_vehicle_at_identity.copy()
+        q_pin[7:] = q
+        return q_pin
 
     def _flange_jacobian_derivatives(self, q_pin: np.ndarray) -> np.ndarray:
         """``[k] = ∂bJe/∂q_k`` (n × 6 × n) at the Pinocchio configuration ``q_pin`` (vehicle at

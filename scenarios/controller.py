@@ -21,7 +21,7 @@ import numpy as np
 import hqp
 from hqp.protocol import HierarchySolver
 
-from .mission import Mission
+from .mission import Action, Mission
 from .tasks import Context, UVMSTask, VehicleVelocityConstraint
 
 Levels = list[list[hqp.Task]]
@@ -78,6 +78,10 @@ class Controller:
         self.coordination = coordination
         nv = next(iter(tasks.values())).nv
         self._vehicle_constraint = VehicleVelocityConstraint("vehicle_velocity_constraint", nv)
+        # per action (and per transition pair): the task names in hierarchy order, computed
+        # once instead of at every step
+        self._action_levels: dict[Action, list[list[str]]] = {}
+        self._evaluation_order: dict[tuple[Action, Action | None], list[str]] = {}
 
     def step(self, ctx: Context, disturbance: np.ndarray | None = None) -> StepResult:
         start = time.perf_counter()
@@ -88,10 +92,15 @@ class Controller:
             command, extra = self._coordinate(ctx, s, disturbance)
             solutions = solutions + extra
         solve_time = sum(sol.solve_time for sol in solutions)
+        values, activations = {}, {}
+        for n, (task, value) in s.evaluated.items():
+            values[n] = value
+            a = task.activation  # the mean over rows (one row: the entry itself, exactly)
+            activations[n] = float(a[0]) if a.size == 1 else float(a.sum()) / a.size
         return StepResult(  # built once, complete (frozen)
             command=command,
-            values={n: v for n, (_, v) in s.evaluated.items()},
-            activations={n: float(np.mean(t.activation)) for n, (t, _) in s.evaluated.items()},
+            values=values,
+            activations=activations,
             levels=s.levels,
             solved_levels=s.solved,
             solutions=solutions,
@@ -114,12 +123,10 @@ class Controller:
     def _blended(self, ctx: Context) -> _Solved:
         """Each action's hierarchy solved, the answers blended in a transition (``blend``)."""
         mission, t = self.mission, ctx.t
-        names = set(mission.action.tasks)
         previous = mission.previous if mission.in_transition(t) else None
         old = mission.actions[previous] if previous is not None else None
-        if old is not None:
-            names |= set(old.tasks)
-        evaluated = {n: self.tasks[n].evaluate(ctx) for n in self._ordered(names)}
+        tasks = self.tasks
+        evaluated = {n: tasks[n].evaluate(ctx) for n in self._order(mission.action, old)}
         current = self._levels_of(mission.action, evaluated)
         sol = self.solver.solve(current)
         if old is None:
@@ -130,11 +137,21 @@ class Controller:
         command = (1.0 - blend) * sol_old.x + blend * sol.x
         return _Solved(evaluated, command, current, current, [sol, sol_old], old_levels, blend)
 
-    def _ordered(self, names: set[str]) -> list[str]:
-        return [n for level in self.mission.hierarchy for n in level if n in names]
+    def _order(self, action: Action, old: Action | None) -> list[str]:
+        """The tasks of ``action`` (and of ``old`` in a transition), in hierarchy order."""
+        key = (action, old)
+        order = self._evaluation_order.get(key)
+        if order is None:
+            names = set(action.tasks) | (set(old.tasks) if old is not None else set())
+            order = [n for level in self.mission.hierarchy for n in level if n in names]
+            self._evaluation_order[key] = order
+        return order
 
-    def _levels_of(self, action, evaluated) -> Levels:
-        return [[evaluated[n][0] for n in lvl] for lvl in self.mission.levels(action)]
+    def _levels_of(self, action: Action, evaluated) -> Levels:
+        names = self._action_levels.get(action)
+        if names is None:
+            names = self._action_levels[action] = self.mission.levels(action)
+        return [[evaluated[n][0] for n in lvl] for lvl in names]
 
     # -- coordination (Q10) ----------------------------------------------------------------------
     def _coordinate(self, ctx: Context, s: _Solved, disturbance) -> tuple[np.ndarray, list]:

@@ -79,7 +79,7 @@ class Simulation:
             # The simulated sensor is the world, not the controller: it stays outside the timing.
             altitude = self._altitude(pose)
             start = time.perf_counter()
-            kin = model.kinematics(pose, q)
+            kin = model.trusted_kinematics(pose, q)  # the loop's own fresh arrays
             ctx = Context(t=t, kin=kin, model=model, altitude=altitude)
             kin_time = time.perf_counter() - start
             disturbance = self._disturbance(t, kin)

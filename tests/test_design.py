@@ -18,7 +18,6 @@ MAX_FUNCTION_LINES = 60
 KNOWN_LONG = {
     "robots/dh.py:dh_chain_xml",  # issue 9
     "robots/model.py:__init__",  # issue 9
-    "scenarios/tasks.py",  # issue 11
     "benchmarks/runner.py:run_bench",  # issue 13
     "benchmarks/sweep.py:run_sweep",  # issue 13
     # numba kernels (issue 9): nopython code takes arrays, not objects, so each compiled path

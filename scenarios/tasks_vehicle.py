@@ -1,0 +1,176 @@
+"""Vehicle tasks of the catalogue (docs/tasks.md): attitude, pose, altitude, velocity.
+
+Rows act on ``ẏ = [q̇ (n_arm); v (3, in <v>); ω (3, in <v>)]``; gains in 1/s, distances in m,
+angles in rad. Single numbers are computed with ``math`` (see :mod:`.task_base`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hqp.robots.transforms import homogeneous, rot
+
+import hqp
+from hqp.bells import dec, inc
+from hqp.rotations import REDUCED_VERSOR_LEMMA_EPS
+
+from .task_base import DIRECTION_EPS, UVMSTask, banded_bound, saturated, versor_lemma_floats
+
+
+class HorizontalAttitude(UVMSTask):
+    """Keep the vehicle level: φ = RVL(wRvᵀ e_z, e_z) (in <v>), J = [0, nᵀ] on ω, n = φ/‖φ‖.
+    iCAT: ẋ = −gain‖φ‖, A = Inc(φ_lo, φ_hi, 0, 1, ‖φ‖).
+    QP: d‖φ‖/dt ≤ banded_bound(ẋ, A, gain(φ_hi − φ_lo)) — free below φ_lo, like iCAT.
+
+    Exactly level (‖φ‖ = 0) the tilt has no direction; A = 0 there, so the row is free anyway
+    (a zero row: nothing to do for either solver).
+
+    With ``a = wRvᵀ e_z`` (the last row of ``wRv``): ``a × e_z = (a_y, −a_x, 0)``, ``‖a × e_z‖ =
+    √(a_x² + a_y²)``, ``θ = atan2(‖a × e_z‖, a_z)`` and ``φ = (a × e_z)·θ/sin θ`` — the reduced
+    versor lemma (:func:`hqp.rotations.reduced_versor_lemma`) written out for ``b = e_z``."""
+
+    defaults = {"gain": 0.1, "phi_low": 0.025, "phi_high": 0.1}
+
+    def evaluate(self, ctx, phase=1.0):
+        ax, ay, az = ctx.kin.wRv[2].tolist()
+        s = math.sqrt(ay * ay + ax * ax)
+        if s <= REDUCED_VERSOR_LEMMA_EPS:
+            phi_x = phi_y = 0.0
+        else:
+            theta = math.atan2(s, az)
+            sin = math.sin(theta)
+            phi_x, phi_y = ay * theta / sin, -ax * theta / sin
+        tilt = math.sqrt(phi_x * phi_x + phi_y * phi_y)
+        a = inc(self.phi_low, self.phi_high, 0.0, 1.0, tilt)
+        if tilt <= DIRECTION_EPS:
+            return self._inequality(self._vehicle_rows(), None, None, 0.0, a, phase), tilt
+        xdot = -self.gain * tilt
+        upper = banded_bound(xdot, a, self.gain * (self.phi_high - self.phi_low), "upper")
+        J = np.zeros((1, self.nv))
+        J[0, self.n_arm + 3] = phi_x / tilt
+        J[0, self.n_arm + 4] = phi_y / tilt
+        return self._inequality(J, None, upper, xdot, a, phase), tilt
+
+
+class VehiclePosition(UVMSTask):
+    """Vehicle to the goal pose: rows [wRv v; wRv ω] (world frame), (ang, lin) = CartError(wTg,
+    wTv), ẋ = gain·[lin; ang] saturated per block. Equality, A = I. ``components`` selects
+    ``both``, ``linear`` or ``angular`` rows."""
+
+    defaults = {
+        "gain": 0.5,
+        "saturation_linear": 0.5,
+        "saturation_angular": 0.3,
+        "goal": [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        "components": "both",
+    }
+
+    def __init__(self, name, nv, **params):
+        super().__init__(name, nv, **params)
+        if self.components not in ("both", "linear", "angular"):
+            raise hqp.ConfigurationError(
+                f"task {name!r}: components must be both, linear or angular, "
+                f"got {self.components!r}"
+            )
+        self.wTg = homogeneous(rot(*self.goal[3:]), self.goal[:3])
+        self._goal_position = self.wTg[:3, 3].tolist()
+        self._linear = self.components in ("both", "linear")
+        self._angular = self.components in ("both", "angular")
+
+    def evaluate(self, ctx, phase=1.0):
+        kin = ctx.kin
+        wRv = kin.wRv
+        # CartError(wTg, wTv): ang = −ρ(wRg, wRv), lin = wp_g − wp_v
+        ang = [-r for r in versor_lemma_floats(self.wTg[:3, :3], wRv)]
+        x, y, z = kin.wTv[:3, 3].tolist()
+        gx, gy, gz = self._goal_position
+        lin = [gx - x, gy - y, gz - z]
+        g = self.gain
+        xdot_lin = saturated([g * v for v in lin], self.saturation_linear)
+        xdot_ang = saturated([g * v for v in ang], self.saturation_angular)
+        n = self.n_arm
+        rows = 3 * (self._linear + self._angular)
+        J = np.zeros((rows, self.nv))
+        if self._linear:
+            J[:3, n : n + 3] = wRv
+        if self._angular:
+            J[rows - 3 :, n + 3 :] = wRv
+        xdot = np.array(
+            (xdot_lin if self._linear else []) + (xdot_ang if self._angular else []), float
+        )
+        error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
+        return self._equality(J, xdot, None, phase), error
+
+
+def _altitude_row(ctx) -> np.ndarray:
+    """World-z velocity of the vehicle origin, ``[0, e_zᵀ wRv, 0]`` (1 × nv)."""
+    return np.asarray(ctx.kin.altitude_jacobian, float).reshape(1, -1)
+
+
+class MinimumAltitude(UVMSTask):
+    """Stay ``h_min`` above the floor: J = [0, e_zᵀ wRv, 0] (flat-floor assumption).
+
+    The report's task (Q2.2): ẋ = gain(h_min − a) + bias with a bias of +1 m/s "to prevent the
+    reference rate from converging to small values", activation A = Dec(h, h + Δ, 0, 1, a) over
+    [h, h + Δ], h = h_min + buffer (the report's optional safety buffer, default 0; Δ = 0.5 m).
+    Defaults gain 0.2, bias 1 are the author's code (``0.2*(ma-a)+1``, quachpas/
+    cooperative-robotics-project, ComputeTaskReferences.m). QP: ȧ ≥ banded_bound(ẋ, A, gain·Δ)
+    — free above h + Δ, like iCAT, and at full activation the same climb rate (bias included).
+    ``saturation`` (default ∞) caps the reference."""
+
+    defaults = {
+        "h_min": 1.0,
+        "delta": 0.5,
+        "gain": 0.2,
+        "bias": 1.0,
+        "buffer": 0.0,
+        "saturation": float("inf"),
+    }
+
+    def evaluate(self, ctx, phase=1.0):
+        a = ctx.altitude
+        J = _altitude_row(ctx)
+        if not math.isfinite(a):  # no floor in sensor range: nothing to keep away from
+            return self._inequality(J, None, None, 0.0, 0.0, phase), a
+        h = self.h_min + self.buffer
+        act = dec(h, h + self.delta, 0.0, 1.0, a)
+        xdot = min(self.gain * (self.h_min - a) + self.bias, self.saturation)
+        lower = banded_bound(xdot, act, self.gain * self.delta, "lower")
+        return self._inequality(J, lower, None, xdot, act, phase), a
+
+
+class Altitude(UVMSTask):
+    """Land: J as :class:`MinimumAltitude`, ẋ = gain(target − a), saturated. Equality, A = 1."""
+
+    defaults = {"gain": 0.5, "target": 0.0, "saturation": 0.5}
+
+    def evaluate(self, ctx, phase=1.0):
+        a = ctx.altitude
+        err = (self.target - a) if math.isfinite(a) else -self.saturation / max(self.gain, 1e-12)
+        xdot = min(max(self.gain * err, -self.saturation), self.saturation)
+        return self._equality(_altitude_row(ctx), np.array([xdot]), None, phase), a
+
+
+class VehicleNullVelocity(UVMSTask):
+    """Non-reactive constraint ``[0, I₆] ẏ = 0`` (report Q6). Equality, A = I."""
+
+    defaults = {}
+
+    def evaluate(self, ctx, phase=1.0):
+        J = self._selection(self.n_arm, 6)
+        return self._equality(J, np.zeros(6), None, phase), 0.0
+
+
+class VehicleVelocityConstraint(UVMSTask):
+    """``[0, I₆] ẏ = ν_measured`` (Q10's second solve). Equality, A = I."""
+
+    defaults = {}
+
+    def evaluate(self, ctx, phase=1.0):
+        if ctx.nu_measured is None:
+            raise hqp.ConfigurationError(
+                f"task {self.name!r} needs a measured vehicle velocity (coordination scheme only)"
+            )
+        J = self._selection(self.n_arm, 6)
+        return self._equality(J, ctx.nu_measured, None, phase), 0.0
