@@ -23,6 +23,7 @@ from .errors import ConfigurationError
 from .hierarchy import Level
 from .icat import DAMPING_PARAMS, ICAT
 from .solution import Solution
+from .tasks import interval_residual
 
 
 class FastICAT(ICAT):
@@ -42,11 +43,16 @@ class FastICAT(ICAT):
     def solve(self, levels: Sequence[Level]) -> Solution:
         start = time.perf_counter()
         hierarchy.validate(levels)
-        tasks = [t for level in levels for t in level]
+        tasks: list = []
         ptr = [0]
-        for level in levels:
-            ptr.append(ptr[-1] + sum(t.J.shape[0] for t in level))
-        params = np.array([_params(k, lv) for k, lv in enumerate(levels, start=1)])
+        params = []
+        for k, level in enumerate(levels, start=1):
+            if not level:  # an empty level asks nothing: the reference's loop handles it
+                self.fallbacks += 1
+                return super().solve(levels)
+            tasks.extend(level)
+            ptr.append(ptr[-1] + sum([t.J.shape[0] for t in level]))
+            params.append(_params(k, level))
         J = np.concatenate([t.J for t in tasks])
         try:
             Q, rho = self._solve(
@@ -54,23 +60,21 @@ class FastICAT(ICAT):
                 np.concatenate([t.activation for t in tasks]),
                 np.concatenate([t.reference for t in tasks]),
                 np.array(ptr, dtype=np.int64),
-                params,
+                np.array(params),
                 self._damping,
             )
-            if not np.all(np.isfinite(rho)):
+            if not np.isfinite(rho).all():
                 raise FloatingPointError("non-finite iCAT step")
         except Exception:  # the reference answers (or raises the documented error) instead
             self.fallbacks += 1
             return super().solve(levels)
-        y = J @ rho
-        w = []
-        for level, a, b in zip(levels, ptr[:-1], ptr[1:], strict=True):
-            lo = np.concatenate([t.lower for t in level])
-            up = np.concatenate([t.upper for t in level])
-            w.append(np.maximum(y[a:b] - up, 0.0) + np.minimum(y[a:b] - lo, 0.0))
+        # every level's slack at once, then split per level (views of one array)
+        lower = np.concatenate([t.lower for t in tasks])
+        upper = np.concatenate([t.upper for t in tasks])
+        w = interval_residual(J @ rho, lower, upper)
         return Solution(
             x=rho,
-            slacks=w,
+            slacks=[w[a:b] for a, b in zip(ptr[:-1], ptr[1:], strict=True)],
             status=["icat"] * len(levels),
             backend="icat",
             solve_time=time.perf_counter() - start,
@@ -81,7 +85,8 @@ class FastICAT(ICAT):
 def _params(k: int, level: Level) -> tuple[float, float, float]:
     """The level's common ``(λ, threshold, η)``, as :class:`hqp.ICAT` requires."""
     first = level[0].icat
-    if any(t.icat != first for t in level):
-        names = ", ".join(f"{t.name}={t.icat}" for t in level)
-        raise ConfigurationError(f"level {k}: tasks have different iCAT parameters ({names})")
+    for task in level:
+        if task.icat != first:
+            names = ", ".join(f"{t.name}={t.icat}" for t in level)
+            raise ConfigurationError(f"level {k}: tasks have different iCAT parameters ({names})")
     return first

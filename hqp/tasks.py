@@ -298,8 +298,8 @@ def _trusted_rows(value, m: int) -> np.ndarray:
     """``value`` as m float64 entries (an array is taken as is, a scalar repeated)."""
     if type(value) is np.ndarray and value.shape == (m,):
         return value
-    if isinstance(value, float):
-        return np.full(m, value)
+    if isinstance(value, float):  # (np.array of a tuple: ~2× cheaper than np.full for one row)
+        return np.array((value,)) if m == 1 else np.full(m, value)
     if np.ndim(value) == 0:
         return np.full(m, float(value))
     return np.asarray(value, dtype=float).reshape(m)

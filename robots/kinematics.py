@@ -30,7 +30,7 @@ from scipy.linalg import lapack
 
 from hqp.icat import reg_pinv
 
-from .transforms import homogeneous, rot
+from .transforms import rot
 
 
 class KinematicModel(Protocol):
@@ -148,8 +148,12 @@ class Kinematics:
 
     @cached_property
     def wTv(self) -> np.ndarray:
-        """Vehicle pose in the world (4×4)."""
-        return homogeneous(self.wRv, self.eta[:3])
+        """Vehicle pose in the world (4×4), ``[[wRv, ʷp_v], [0, 1]]``."""
+        T = np.zeros((4, 4))  # (not transforms.homogeneous: np.eye costs more than the rest)
+        T[:3, :3] = self.wRv
+        T[:3, 3] = self.eta[:3]
+        T[3, 3] = 1.0
+        return T
 
     @cached_property
     def vTb(self) -> np.ndarray:

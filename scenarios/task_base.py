@@ -69,15 +69,19 @@ def versor_lemma_floats(R1: np.ndarray, R2: np.ndarray) -> list[float]:
     """:func:`hqp.rotations.versor_lemma` ``ρ(R1, R2)`` as three floats, from one 3 × 3 product.
 
     With ``M = R2 R1ᵀ``: ``σ = Σᵢ R1[:, i] × R2[:, i] = vee(M − Mᵀ)`` and ``tr(R1ᵀR2) = tr M``,
-    so ``s = ‖σ/2‖``, ``c = (tr M − 1)/2`` and ``ρ = (σ/2)·atan2(s, c)/s``. Parallel or
-    antiparallel frames (``s`` ≤ ``VERSOR_LEMMA_SIN_EPS``) take the reference function.
+    so ``s = ‖σ/2‖``, ``c = (tr M − 1)/2`` and ``ρ = (σ/2)·atan2(s, c)/s``. Parallel frames
+    (``s`` ≤ ``VERSOR_LEMMA_SIN_EPS``, ``c > 0``) give ``ρ = 0``; antiparallel ones take the
+    reference function.
     """
     (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (R2 @ R1.T).tolist()
     hx, hy, hz = (m21 - m12) / 2.0, (m02 - m20) / 2.0, (m10 - m01) / 2.0
     s = math.sqrt(hx * hx + hy * hy + hz * hz)
+    c = (m00 + m11 + m22 - 1.0) / 2.0
     if s > VERSOR_LEMMA_SIN_EPS:
-        angle = math.atan2(s, (m00 + m11 + m22 - 1.0) / 2.0)
+        angle = math.atan2(s, c)
         return [hx * angle / s, hy * angle / s, hz * angle / s]
+    if c > 0:  # parallel frames: no rotation (the reference's first special case)
+        return [0.0, 0.0, 0.0]
     return versor_lemma(R1, R2).tolist()
 
 
@@ -145,7 +149,8 @@ class UVMSTask:
         if activation is None:
             return self._full_activation(m, phase)
         if isinstance(activation, float):
-            return np.full(m, min(max(activation * phase, 0.0), 1.0))
+            a = min(max(activation * phase, 0.0), 1.0)
+            return np.array((a,)) if m == 1 else np.full(m, a)
         return np.minimum(np.maximum(np.asarray(activation, float) * phase, 0.0), 1.0)
 
     # The rows are built here from the model: trusted construction skips re-validating them.
