@@ -66,10 +66,10 @@ class AlignmentToTarget(_TargetTask):
             rho = (cx * angle / sin, cy * angle / sin, cz * angle / sin)
             theta = math.sqrt(rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2])
         if theta > DIRECTION_EPS:
-            nx, ny, nz = (r / theta for r in rho)
-            rows = np.array([[-nz * dy, nz * dx, 0.0], [nx, ny, nz]]) @ wRv
-            J[0, self.n_arm : self.n_arm + 3] = rows[0] * (-1.0 / dist**2)
-            J[0, self.n_arm + 3 :] = -rows[1]
+            nx, ny, nz = rho[0] / theta, rho[1] / theta, rho[2] / theta
+            # rows (−n_z d_y, n_z d_x, 0)·wRv/‖d‖² and n·wRv, negated
+            J[0, self.n_arm : self.n_arm + 3] = (nz * dy * wRv[0] - nz * dx * wRv[1]) / dist**2
+            J[0, self.n_arm + 3 :] = -(nx * wRv[0] + ny * wRv[1] + nz * wRv[2])
         push = self.bias * min(1.0, theta / self.bias_width) if self.bias else 0.0
         xdot = -(self.gain * theta + push)
         a = inc(self.theta_low, self.theta_high, 0.0, 1.0, theta)
