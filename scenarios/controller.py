@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -29,11 +30,14 @@ Levels = list[list[hqp.Task]]
 
 @dataclass(frozen=True)
 class StepResult:
-    """What one control step produced, for logging and the benchmark."""
+    """What one control step produced, for logging and the benchmark.
+
+    ``values`` and ``activations`` (what the log and the mission triggers read) are derived from
+    the evaluated tasks on first access, after the step: logging is not part of the step time.
+    """
 
     command: np.ndarray  # ẏ the controller outputs (vehicle part: the reference ν)
-    values: dict[str, float]  # every evaluated task's value (schema: value_<task>)
-    activations: dict[str, float]  # total activation per task (mean over rows)
+    evaluated: dict[str, tuple[hqp.Task, float]]  # task name -> (its rows, its value)
     levels: Levels  # the step's defining hierarchy: the current action's levels
     solved_levels: Levels  # the levels of the first solve ("phase": old ∪ new action)
     solutions: list[hqp.Solution] = field(default_factory=list)
@@ -41,6 +45,20 @@ class StepResult:
     task_time: float = 0.0  # s, task evaluation and level assembly
     old_levels: Levels | None = None  # "blend" in a transition: the previous action's levels
     blend: float = 1.0  # ... and the blend s of ẏ = (1 − s) ẏ_old + s ẏ_new
+
+    @cached_property
+    def values(self) -> dict[str, float]:
+        """Every evaluated task's value (schema: ``value_<task>``)."""
+        return {n: v for n, (_, v) in self.evaluated.items()}
+
+    @cached_property
+    def activations(self) -> dict[str, float]:
+        """Total activation per task, the mean over its rows (one row: the entry itself)."""
+        out = {}
+        for n, (task, _) in self.evaluated.items():
+            a = task.activation
+            out[n] = float(a[0]) if a.size == 1 else float(a.sum()) / a.size
+        return out
 
 
 class _Solved(NamedTuple):
@@ -92,15 +110,9 @@ class Controller:
             command, extra = self._coordinate(ctx, s, disturbance)
             solutions = solutions + extra
         solve_time = sum(sol.solve_time for sol in solutions)
-        values, activations = {}, {}
-        for n, (task, value) in s.evaluated.items():
-            values[n] = value
-            a = task.activation  # the mean over rows (one row: the entry itself, exactly)
-            activations[n] = float(a[0]) if a.size == 1 else float(a.sum()) / a.size
         return StepResult(  # built once, complete (frozen)
             command=command,
-            values=values,
-            activations=activations,
+            evaluated=s.evaluated,
             levels=s.levels,
             solved_levels=s.solved,
             solutions=solutions,

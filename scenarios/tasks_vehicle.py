@@ -105,7 +105,8 @@ class VehiclePosition(UVMSTask):
 
 def _altitude_row(ctx) -> np.ndarray:
     """World-z velocity of the vehicle origin, ``[0, e_zᵀ wRv, 0]`` (1 × nv)."""
-    return np.asarray(ctx.kin.altitude_jacobian, float).reshape(1, -1)
+    J = ctx.kin.altitude_jacobian
+    return J if J.ndim == 2 else np.asarray(J, float).reshape(1, -1)
 
 
 class MinimumAltitude(UVMSTask):
