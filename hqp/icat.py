@@ -112,9 +112,11 @@ class ICAT:
     def solve(self, levels: Sequence[Level]) -> Solution:
         start = time.perf_counter()
         n = hierarchy.validate(levels)
-        stacked = [hierarchy.stack(level) for level in levels]
+        stacked = [hierarchy.stack(level, n) for level in levels]
         Q, rho = np.eye(n), np.zeros(n)
         for k, level in enumerate(stacked, start=1):
+            if level.J.shape[0] == 0:  # an empty level (or rows-less tasks) asks for nothing
+                continue
             lam, thr, priority_weight = _level_params(k, level)
             a = np.concatenate([t.activation for t in level.tasks])
             xdot = np.concatenate([t.reference for t in level.tasks])

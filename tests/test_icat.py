@@ -437,3 +437,18 @@ def test_reduced_versor_lemma():
     np.testing.assert_allclose(hqp.reduced_versor_lemma(ex, b), ez * 0.3, atol=1e-14)
     np.testing.assert_allclose(hqp.reduced_versor_lemma(ex, ex), np.zeros(3), atol=0)
     np.testing.assert_allclose(hqp.reduced_versor_lemma(ex, -ex), np.zeros(3), atol=0)
+
+
+def test_an_empty_level_asks_for_nothing_in_both_icat_solvers():
+    from hqp.icat_fast import FastICAT
+
+    J = np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 1.0]])
+    top = [hqp.Equality(J[:1], [1.0])]
+    low = [hqp.Inequality(J[1:], lower=[0.5], activation=[0.7])]
+    without = hqp.ICAT().solve([top, low]).x
+    for solver in (hqp.ICAT(), FastICAT()):
+        got = solver.solve([[], top, [], low, []])
+        # FastICAT answers such a stack through hqp.ICAT or its kernel (equal to 1e-12)
+        np.testing.assert_allclose(got.x, without, rtol=1e-12, atol=1e-12)
+        assert [w.shape for w in got.slacks] == [(0,), (1,), (0,), (1,), (0,)]
+    np.testing.assert_array_equal(hqp.ICAT().solve([[], top, [], low, []]).x, without)
