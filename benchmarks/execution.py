@@ -22,7 +22,7 @@ from .results import Record
 from .stats import best_cascade
 
 
-def settings(quick, every, n_stacks, tasks, stack_source) -> dict:
+def settings(quick, every, n_stacks, tasks, stack_source, n_daqp: int = 0) -> dict:
     """What a stored pair's numbers depend on (checked by ``--resume``) and what a report
     rebuild needs to find the scenarios again."""
     return {
@@ -31,6 +31,7 @@ def settings(quick, every, n_stacks, tasks, stack_source) -> dict:
         "opt_every": every,
         "n_stacks": n_stacks,
         "stack_source": stack_source,
+        "n_daqp": n_daqp,
         "horizons": {t.scenario.name: t.horizon for t in tasks},
         "scenarios": {t.scenario.name: str(t.scenario.path) for t in tasks},
         "solvers": list(dict.fromkeys(t.solver for t in tasks)),
@@ -42,10 +43,11 @@ def stored_runs(out, settings: dict, tasks: list[PairTask]) -> dict:
     old = store.read_manifest(out)
     if old is None:
         return {}
-    for key in ("kind", "quick", "opt_every", "n_stacks", "stack_source"):
-        if old.get(key) != settings[key]:
+    for key in ("kind", "quick", "opt_every", "n_stacks", "stack_source", "n_daqp"):
+        was = old.get(key, 0) if key == "n_daqp" else old.get(key)  # older runs timed none
+        if was != settings[key]:
             raise solvers.BenchError(
-                f"--resume: {out} holds runs made with {key} = {old.get(key)!r}, this run has "
+                f"--resume: {out} holds runs made with {key} = {was!r}, this run has "
                 f"{settings[key]!r}; use the same options or another --out"
             )
     old_h = old.get("horizons", {})

@@ -36,6 +36,10 @@ METRIC_ROWS = [
     ("solve_median_us", "solve time median (µs)", "us"),
     ("solve_p95_us", "solve time p95 (µs)", "us"),
     ("solve_max_us", "solve time max (µs)", "us"),
+    ("warmup_first_solve_s", "warm-up: first solve (s, JIT or cache load)", "g"),
+    ("daqp_solve_median_us", "solve on sampled stacks, median (µs)", "us"),
+    ("daqp_median_us", "DAQP hierarchical on the same stacks, median (µs)", "us"),
+    ("daqp_ratio", "solve ÷ DAQP hierarchical, same stacks", "g"),
     ("qp_calls_mean", "backend QPs per step (mean)", "g"),
     ("fallbacks", "levels answered by a solver fallback", "g"),
 ]

@@ -4,10 +4,14 @@
 :class:`PairTask` only, so the row and the trajectory are the same whichever process, machine
 or order runs it (apart from the measured times). It does what the benchmark asks of each pair:
 
-1. a short warm-up run (imports, caches; discarded), then the timed run with every step kept;
+1. a short warm-up run (imports, the JIT compile or the load of numba's cache, first steps),
+   timed and reported apart (``warmup_*`` columns), never mixed into the step times; then the
+   timed run with every step kept;
 2. the run's metrics (:mod:`benchmarks.metrics`) and its per-level optimality gaps at every
    ``every``-th step outside transitions (:mod:`benchmarks.optimality`);
-3. for the solver whose hierarchies feed the time breakdown, up to ``n_stacks`` sampled stacks.
+3. the solver against DAQP's hierarchical mode on ``n_daqp`` stacks sampled from its own run
+   (:func:`benchmarks.yardstick.daqp_ratio`: ``daqp_*`` columns);
+4. for the solver whose hierarchies feed the time breakdown, up to ``n_stacks`` sampled stacks.
 
 The trajectory comes back with its columns only (the per-step solver records stay in the
 worker: they are large and only the stacks sampled from them are needed).
@@ -26,7 +30,7 @@ import numpy as np
 from hqp.scenarios import spec
 from hqp.scenarios.solvers import parse
 
-from . import metrics, optimality, solvers
+from . import metrics, optimality, solvers, yardstick
 from .parallel import single_threaded_blas
 from .results import Record
 
@@ -48,6 +52,7 @@ class PairTask:
     quick: bool
     every: int  # optimality stride
     n_stacks: int = 0  # stacks to sample for the time breakdown (0: none)
+    n_daqp: int = 0  # stacks to time against DAQP's hierarchical mode (0: none)
 
     @property
     def n_steps(self) -> int:
@@ -82,10 +87,7 @@ def _run(task: PairTask, tick) -> PairOutcome:
         "horizon_s": task.horizon,
         "error": "",
     }
-    try:
-        Simulation(sc, solvers.make(name)).run(min(WARMUP_S, task.horizon))
-    except Exception:  # the timed run reports the problem
-        pass
+    warm = warm_up(sc, name, task.horizon)
     done = 0
 
     def count(n=1):
@@ -98,13 +100,13 @@ def _run(task: PairTask, tick) -> PairOutcome:
         traj = Simulation(sc, solvers.make(name)).run(task.horizon, keep_steps=True, progress=count)
     except Exception as exc:  # a failing solver is a result, not a crash
         tick(max(0, task.n_steps - done))
-        row = {**base, "error": f"{type(exc).__name__}: {exc}", "success": False}
+        row = {**base, **warm, "error": f"{type(exc).__name__}: {exc}", "success": False}
         row["failed_at_s"] = done * sc.dt  # the step that raised
         row["wall_s"] = time.perf_counter() - wall_start
         return PairOutcome(Record(sc.name, name, row))
     tick(max(0, task.n_steps - done))  # the mission may end before the horizon
     wall = time.perf_counter() - wall_start
-    row = {**base, **metrics.run_metrics(traj, sc)}
+    row = {**base, **metrics.run_metrics(traj, sc), **warm}
     _judge(row, sc, traj, name)
     row["hierarchy_rows"], row["hierarchy_levels"] = metrics.hierarchy_size(traj.steps)
     references = [solver for _, solver in solvers.references_for(name)]
@@ -121,9 +123,52 @@ def _run(task: PairTask, tick) -> PairOutcome:
         np.asarray(traj.columns["step_time"], dtype=float).copy(),
         np.asarray(traj.columns["solve_time"], dtype=float).copy(),
     )
+    if task.n_daqp:
+        row.update(daqp_columns(name, sample_stacks(traj, sc, task.n_daqp)))
     stacks = sample_stacks(traj, sc, task.n_stacks) if task.n_stacks else []
     traj.steps = []  # keep the columns only (figures); free the per-step records
     return PairOutcome(record, traj, stacks)
+
+
+def warm_up(sc, name: str, horizon: float) -> dict:
+    """Run the discarded warm-up and return its ``warmup_*`` columns (s): building the solver
+    (imports), its first step's solve (JIT compile or cache load on the first call in this
+    process, else a cold solve) and the whole warm-up run (model build included)."""
+    from hqp.scenarios.simulator import Simulation
+
+    nan = float("nan")
+    out = {"warmup_build_s": nan, "warmup_first_solve_s": nan, "warmup_s": nan}
+    start = time.perf_counter()
+    try:
+        solver = solvers.make(name)
+        out["warmup_build_s"] = time.perf_counter() - start
+        traj = Simulation(sc, solver).run(min(WARMUP_S, horizon))
+        solve = np.asarray(traj.columns["solve_time"], dtype=float)
+        if solve.size:
+            out["warmup_first_solve_s"] = float(solve[0])
+    except Exception:  # the timed run reports the problem
+        pass
+    out["warmup_s"] = time.perf_counter() - start
+    return out
+
+
+def daqp_columns(name: str, stacks: list) -> dict:
+    """The ``daqp_*`` columns of a run: a fresh solver ``name`` against DAQP's hierarchical mode
+    on ``stacks`` (:func:`benchmarks.yardstick.daqp_ratio`); empty when DAQP is unavailable."""
+    if not stacks:
+        return {}
+    d = yardstick.daqp_ratio(solvers.make(name), stacks)
+    if not d["available"]:
+        return {}
+    return {
+        "daqp_stacks": d["n"],
+        "daqp_solve_median_us": d["solve_median_us"],
+        "daqp_solve_p95_us": d["solve_p95_us"],
+        "daqp_median_us": d["daqp_median_us"],
+        "daqp_p95_us": d["daqp_p95_us"],
+        "daqp_ratio": d["ratio"],
+        "daqp_not_optimal": d["daqp_not_optimal"],
+    }
 
 
 #: Trajectories (without their steps) of this process's runs, by (scenario, solver, steps):

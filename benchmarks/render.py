@@ -14,10 +14,12 @@ import math
 
 from hqp.scenarios.solvers import MISSION_DAMPING
 
-from . import optimality
+from . import optimality, speed_table
 from .exercises import exercises_section
 from .format import fmt, rel, table
 from .metrics import SGM_SHIFT_US
+from .pairs import WARMUP_S
+from .render_levels import status_table
 from .stats import aggregate, time_shares
 from .targets import TARGET_CASCADE_US, TARGET_ICAT_US
 
@@ -172,7 +174,8 @@ def _yardstick_text(result) -> str:
         f"lexicographically worse at {d['lex_worse_steps']} of {d['n']} stacks (largest "
         f"first-level gap {fmt(d['first_gap_max'], 'e')}), and DAQP's hierarchical mode is "
         "not reliable on rank-deficient stacks. The gap between the two is the price of the "
-        "Python-level cascade (one SVD and a QP set-up per level)."
+        "cascade's Python call (validation, stacking, the `Solution`) and, on the reference "
+        "path, its per-level set-up; the per-exercise ratios are in *Speed per exercise*."
     )
 
 
@@ -198,8 +201,11 @@ def breakdown_section(result) -> str:
         "",
         f"Levels: {level_names}.",
         "",
-        _yardstick_text(result),
     ]
+    states = status_table(b)
+    if states:
+        lines += [states, ""]
+    lines.append(_yardstick_text(result))
     ag = result.agreement
     if ag:
         lines.append("")
@@ -264,7 +270,8 @@ def definitions_section(result) -> str:
   clearance reached `h_min`; negative = violated (or, if never reached, how far short it stayed).
 * **Time per step**: wall time of kinematics + task assembly + solve, per step (`step_time`);
   *solve* = solver calls only. Each (exercise, solver) run is preceded by a discarded
-  {0.05:g} s warm-up run. One run at a time; nothing else of the benchmark runs in parallel.
+  {WARMUP_S:g} s warm-up run (imports, numba's compile or cache load), timed apart in the
+  `warmup_*` columns and never part of the step times. One run at a time per worker.
 """
 
 
@@ -360,6 +367,7 @@ def render(result, figures: dict) -> str:
     """The whole ``report.md`` of ``result`` (a :class:`benchmarks.results.BenchResult`)."""
     sections = [
         ("Speed targets", speed_section),
+        ("Speed per exercise", speed_table.speed_section),
         ("Where the time goes", breakdown_section),
         ("Exercises", exercises_section),
         ("Definitions", definitions_section),

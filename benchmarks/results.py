@@ -63,6 +63,16 @@ COLUMNS: list[tuple[str, str, str]] = [
     ("solve_max_us", "µs", "largest solve time"),
     ("kinematics_median_us", "µs", "median kinematics time"),
     ("task_median_us", "µs", "median task evaluation and level assembly time"),
+    ("warmup_build_s", "s", "building the solver before the warm-up run (imports)"),
+    ("warmup_first_solve_s", "s", "first solve of the warm-up run (JIT compile or cache load)"),
+    ("warmup_s", "s", "whole discarded warm-up run (model, solver, first steps)"),
+    ("daqp_stacks", "1", "stacks sampled from the run and timed against DAQP hierarchical"),
+    ("daqp_solve_median_us", "µs", "median solve time of the solver on those stacks"),
+    ("daqp_solve_p95_us", "µs", "95th percentile of the solver's time on those stacks"),
+    ("daqp_median_us", "µs", "median time of DAQP's hierarchical mode on the same stacks"),
+    ("daqp_p95_us", "µs", "95th percentile of DAQP hierarchical on the same stacks"),
+    ("daqp_ratio", "1", "solver ÷ DAQP hierarchical, ratio of the two medians"),
+    ("daqp_not_optimal", "1", "stacks where DAQP's exit flag was not optimal"),
     ("qp_calls_mean", "1", "backend QPs per step, mean"),
     ("fallbacks", "1", "levels answered by a solver fallback, whole run"),
     ("hierarchy_rows", "1", "task rows of the largest defining hierarchy"),
@@ -109,6 +119,15 @@ LEVEL_SCHEMA: list[tuple[str, str, str]] = [
     ("ref_residual_mean", "(task rate)²", "mean ‖w_k‖² of the reference"),
 ]
 LEVEL_COLUMNS = [name for name, _, _ in LEVEL_SCHEMA]
+#: Measured-time columns that are not in µs: they differ run to run, as the ``*_us`` ones.
+TIMED_COLUMNS = ("wall_s", "warmup_build_s", "warmup_first_solve_s", "warmup_s", "daqp_ratio")
+
+
+def is_timing(column: str) -> bool:
+    """A column holding a measured time (or a ratio of two), which differs run to run."""
+    return column.endswith("_us") or column in TIMED_COLUMNS
+
+
 #: Columns whose empty cell is the empty string, not a missing value.
 TEXT_COLUMNS = ("error", "backend", "opt_first_level", "opt_reference")
 
@@ -329,7 +348,7 @@ def _scenarios(out: Path, names: list[str], files: dict[str, str]) -> list:
 def _breakdown(stored: dict) -> dict:
     """JSON turned the level keys into strings; make them the unified level numbers again."""
     for m in stored.get("methods", {}).values():
-        for key in ("level_us", "active_rows"):
+        for key in ("level_us", "active_rows", "status"):
             if key in m:
                 m[key] = {int(k): v for k, v in m[key].items()}
     return stored

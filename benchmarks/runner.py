@@ -44,6 +44,9 @@ FULL_OPT_EVERY = 1
 #: Stacks sampled from the largest exercise for the time breakdown (quick / full).
 QUICK_STACKS = 60
 FULL_STACKS = 300
+#: Stacks sampled from every run and timed against DAQP's hierarchical mode (quick / full).
+QUICK_DAQP_STACKS = 20
+FULL_DAQP_STACKS = 100
 
 
 def resolve_scenarios(names) -> tuple[list, dict[str, str]]:
@@ -128,6 +131,7 @@ def run_bench(
     jobs: int = 1,
     scheduler: str | None = None,
     resume: bool = False,
+    daqp_stacks: int | None = None,
 ) -> BenchResult:
     """Run the benchmark and write its outputs into ``out``; see the module docstring.
 
@@ -144,6 +148,10 @@ def run_bench(
         raise solvers.BenchError(f"--opt-every must be ≥ 1, got {opt_every}")
     jobs = parallel.validate_jobs(jobs)
     n_stacks = stacks if stacks is not None else (QUICK_STACKS if quick else FULL_STACKS)
+    default_daqp = QUICK_DAQP_STACKS if quick else FULL_DAQP_STACKS
+    n_daqp = int(daqp_stacks) if daqp_stacks is not None else default_daqp
+    if n_daqp < 0:
+        raise solvers.BenchError(f"daqp_stacks must be ≥ 0, got {daqp_stacks}")
     out = check_out_dir(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
 
@@ -155,11 +163,12 @@ def run_bench(
     stack_source = next((s for s in selection.solvers if solvers.is_cascade(s)), None)
     stack_source = stack_source or selection.solvers[0]
     tasks = [
-        PairTask(sc, name, horizon(sc), quick, every, n_stacks if name == stack_source else 0)
+        PairTask(sc, name, horizon(sc), quick, every, n_stacks if name == stack_source else 0,
+                 n_daqp)  # fmt: skip
         for sc in scenario_list
         for name in selection.solvers
     ]
-    settings = execution.settings(quick, every, n_stacks, tasks, stack_source)
+    settings = execution.settings(quick, every, n_stacks, tasks, stack_source, n_daqp)
     stored = execution.stored_runs(out, settings, tasks) if resume else {}
     executor = parallel.make_executor(jobs, scheduler)  # connects to the scheduler: may raise
     if not resume:

@@ -7,12 +7,16 @@ Methods, interleaved stack by stack (the machine is shared: ratios within one ru
 result, absolute numbers move with the load): the reference cascade (numpy, quadprog), the
 compiled cascade (``kernel="numba"``, warm-started across repetitions as in a control loop, and
 cold), the reference iCAT, the compiled iCAT, and DAQP's hierarchical mode (one C call,
-:func:`hqp.bench.timing.daqp_hierarchical`). The JIT warm-up (first call: compile or load the
-on-disk cache) is reported separately and never mixed into the step times.
+:func:`hqp.bench.timing.daqp_hierarchical`). The JIT / import warm-up (building each method:
+imports; its first call: numba's compile or the load of its on-disk cache) is measured first
+(:func:`benchmarks.yardstick.first_call`), reported separately and never mixed into the step
+times.
 
 Stacks: :func:`uvms_like_stack` (13 variables; joint-limit bounds, inequalities drawn so that
-some are active, equality tasks, a conflicting last level). Scaling: levels 1…30 at 13
-variables, and 13/20/30/50 variables at 8 levels.
+some are active, equality tasks, a conflicting last level). Scaling (:data:`SCALING_POINTS`):
+levels 1…30 at 13 variables, and 13/20/30/50 variables at 8 levels, for the cascade, iCAT and
+DAQP's hierarchical mode, with the cost per extra level (least-squares slope over 1…30).
+Whole steps of missions: :mod:`benchmarks.mission_speed`.
 """
 
 from __future__ import annotations
@@ -24,10 +28,25 @@ import warnings
 import numpy as np
 
 import hqp
-from hqp.icat_fast import FastICAT
 from hqp.threads import limit_blas_threads
 
 from .timing import daqp_hierarchical
+from .yardstick import first_call
+
+#: Scaling table points ``(levels, variables)``: levels 1…30 at 13 variables, then 20/30/50
+#: variables at 8 levels (8 levels at 13 variables is in the first set).
+SCALING_LEVELS = tuple(range(1, 31))
+SCALING_VARIABLES = (13, 20, 30, 50)
+SCALING_POINTS = [(L, 13) for L in SCALING_LEVELS] + [
+    (8, n) for n in SCALING_VARIABLES if (8, n) != (8, 13)
+]
+#: Random stacks per scaling point.
+SCALING_STACKS = 3
+#: The scaling table's methods; ``--quick`` leaves out the numpy references.
+SCALING_METHODS = ("cascade (numpy)", "cascade (numba, warm)", "icat (numpy)", "icat (numba)",
+                   "daqp hierarchical")  # fmt: skip
+REFERENCES = ("cascade (numpy)", "icat (numpy)")
+YARDSTICK = "daqp hierarchical"
 
 
 def uvms_like_stack(seed: int = 0, n: int = 13, levels: int = 9) -> list[list[hqp.Task]]:
@@ -57,31 +76,46 @@ def uvms_like_stack(seed: int = 0, n: int = 13, levels: int = 9) -> list[list[hq
     return out[:levels]
 
 
-def _methods():
-    return {
-        "cascade (numpy)": hqp.CascadeQP("quadprog").solve,
-        "cascade (numba, warm)": hqp.CascadeQP("quadprog", kernel="numba").solve,
-        "cascade (numba, cold)": hqp.CascadeQP("quadprog", kernel="numba", warm_start=False).solve,
-        "icat (numpy)": hqp.ICAT().solve,
-        "icat (numba)": FastICAT().solve,
-        "daqp hierarchical": daqp_hierarchical,
-    }
+class DaqpHierarchical:
+    """DAQP's hierarchical mode with a ``solve(levels)`` method (the yardstick)."""
+
+    def __init__(self):
+        import daqp  # noqa: F401  (the import is this method's warm-up)
+
+    def solve(self, levels):
+        return daqp_hierarchical(levels)
 
 
-def warm_up() -> dict[str, float]:
-    """Seconds of each method's first call (JIT compile or on-disk cache load)."""
-    out = {}
+def _fast_icat():
+    from hqp.icat_fast import FastICAT
+
+    return FastICAT()
+
+
+#: Method name → a factory of a fresh solver object.
+FACTORIES = {
+    "cascade (numpy)": lambda: hqp.CascadeQP("quadprog"),
+    "cascade (numba, warm)": lambda: hqp.CascadeQP("quadprog", kernel="numba"),
+    "cascade (numba, cold)": lambda: hqp.CascadeQP("quadprog", kernel="numba", warm_start=False),
+    "icat (numpy)": hqp.ICAT,
+    "icat (numba)": _fast_icat,
+    YARDSTICK: DaqpHierarchical,
+}
+
+
+def warm_up(names=None) -> dict[str, dict[str, float]]:
+    """Per method, ``{"build_s", "first_solve_s"}`` of a fresh object in this process (the
+    first build imports, the first solve compiles or loads numba's cache); run before any
+    timing so that no timed call pays them."""
     levels = uvms_like_stack(0)
-    for name, solve in _methods().items():
-        start = time.perf_counter()
-        solve(levels)
-        out[name] = time.perf_counter() - start
-    return out
+    return {name: first_call(FACTORIES[name], levels) for name in names or FACTORIES}
 
 
 def time_stacks(stacks, repeats: int, methods=None) -> dict[str, np.ndarray]:
-    """Per-method solve times (s) over ``stacks × repeats``, methods interleaved per stack."""
-    methods = methods or _methods()
+    """Per-method solve times (s) over ``stacks × repeats``, methods interleaved per stack.
+
+    ``methods``: name → solve function (default: every method of :data:`FACTORIES`)."""
+    methods = methods or {name: make().solve for name, make in FACTORIES.items()}
     times: dict[str, list[float]] = {name: [] for name in methods}
     for levels in stacks:
         for name, solve in methods.items():
@@ -93,63 +127,80 @@ def time_stacks(stacks, repeats: int, methods=None) -> dict[str, np.ndarray]:
     return {k: np.array(v) for k, v in times.items()}
 
 
-def _row(label, t, yard):
-    med, p95 = np.median(t) * 1e6, np.percentile(t, 95) * 1e6
-    return f"| {label} | {med:.1f} | {p95:.1f} | {np.median(t) / np.median(yard):.2f} |"
-
-
-def report_stacks(n_stacks: int, repeats: int) -> None:
-    stacks = [uvms_like_stack(seed, levels=6) for seed in range(n_stacks)]
+def stacks_table(n_stacks: int, repeats: int, levels: int = 6) -> list[dict]:
+    """Per method: ``median_us``, ``p95_us`` and ``ratio`` (÷ DAQP hierarchical medians) over
+    ``n_stacks`` random 13-variable stacks of ``levels`` levels."""
+    stacks = [uvms_like_stack(seed, levels=levels) for seed in range(n_stacks)]
     times = time_stacks(stacks, repeats)
-    print(f"\nSolve time, {n_stacks} random 13-variable 6-level stacks")
+    yard = float(np.median(times[YARDSTICK]))
+    return [
+        {
+            "method": name,
+            "median_us": float(np.median(t)) * 1e6,
+            "p95_us": float(np.percentile(t, 95)) * 1e6,
+            "ratio": float(np.median(t)) / yard,
+        }
+        for name, t in times.items()
+    ]
+
+
+def scaling_table(repeats: int, quick: bool, stacks: int = SCALING_STACKS) -> dict:
+    """Median solve time (µs) per method at every point of :data:`SCALING_POINTS`.
+
+    Returns ``{"methods": [...], "rows": [{"levels", "n", "median_us": {method: µs}}],
+    "per_level_us": {method: slope}}`` with the least-squares slope of the median over levels
+    1…30 at 13 variables (the cost per extra level)."""
+    names = [m for m in SCALING_METHODS if not (quick and m in REFERENCES)]
+    rows = []
+    for L, n in SCALING_POINTS:
+        solvers = {name: FACTORIES[name]().solve for name in names}  # fresh warm-start state
+        t = time_stacks(
+            [uvms_like_stack(s, n=n, levels=L) for s in range(stacks)], repeats, solvers
+        )
+        rows.append(
+            {"levels": L, "n": n, "median_us": {k: float(np.median(t[k])) * 1e6 for k in names}}
+        )
+    on_13 = [r for r in rows if r["n"] == 13]
+    x = np.array([r["levels"] for r in on_13], dtype=float)
+    slope = {k: float(np.polyfit(x, [r["median_us"][k] for r in on_13], 1)[0]) for k in names}
+    return {"methods": names, "rows": rows, "per_level_us": slope}
+
+
+def print_warm_up(warm: dict) -> None:
+    print("\nJIT / import warm-up (s; before any timing, never part of the step times)\n")
+    print("| method | build (imports) | first solve (JIT compile or cache load) |")
+    print("|---|---:|---:|")
+    for name, w in warm.items():
+        print(f"| {name} | {w['build_s']:.3f} | {w['first_solve_s']:.3f} |")
+
+
+def print_stacks(rows: list[dict], n_stacks: int, levels: int = 6) -> None:
+    print(f"\nSolve time, {n_stacks} random 13-variable {levels}-level stacks")
     print("\n| method | median µs | p95 µs | ÷ DAQP hierarchical |\n|---|---:|---:|---:|")
-    for name, t in times.items():
-        print(_row(name, t, times["daqp hierarchical"]))
+    for r in rows:
+        print(f"| {r['method']} | {r['median_us']:.1f} | {r['p95_us']:.1f} | {r['ratio']:.2f} |")
 
 
-def report_scaling(repeats: int, quick: bool) -> None:
-    names = ["cascade (numpy)", "cascade (numba, warm)", "icat (numba)", "daqp hierarchical"]
-    if quick:
-        names.remove("cascade (numpy)")
-    all_methods = _methods()
-    methods = {k: all_methods[k] for k in names}
-    print("\nScaling (median µs; 3 stacks per point)\n")
-    print("| levels | n | " + " | ".join(names) + " |\n|---:|---:|" + "---:|" * len(names))
-    points = [(L, 13) for L in (1, 2, 4, 6, 8, 12, 16, 20, 25, 30)]
-    points += [(8, n) for n in (20, 30, 50)]
-    for L, n in points:
-        stacks = [uvms_like_stack(seed, n=n, levels=L) for seed in range(3)]
-        t = time_stacks(stacks, repeats, methods)
-        cells = " | ".join(f"{np.median(t[k]) * 1e6:.1f}" for k in names)
-        print(f"| {L} | {n} | {cells} |")
-
-
-def report_missions(names: list[str], duration: float | None, repeats: int = 2) -> None:
-    """Whole-step times (kinematics + tasks + solves, the simulator's own columns) of missions,
-    reference and fast solvers alternated ``repeats`` times in this process."""
-    from hqp.scenarios import spec
-    from hqp.scenarios.simulator import Simulation, make_solver
-
-    solvers = ("cascade-ref", "cascade", "icat-ref", "icat")
-    parts = ("kinematics_time", "task_time", "solve_time", "step_time")
-    print("\n| mission | solver | kinematics | tasks | solve | whole step | step ÷ reference |")
-    print("|---|---|---:|---:|---:|---:|---:|")
-    for mission in names:
-        scenario = spec.load(mission)
-        runs: dict[str, list] = {s: [] for s in solvers}
-        for _ in range(repeats):
-            for solver in solvers:
-                columns = Simulation(scenario, make_solver(solver)).run(duration=duration).columns
-                runs[solver].append({k: columns[k] * 1e6 for k in parts})
-        med = {}
-        for solver in solvers:
-            cols = {k: np.concatenate([r[k] for r in runs[solver]]) for k in parts}
-            med[solver] = float(np.median(cols["step_time"]))
-            ref = med[solver.removesuffix("-ref") + "-ref"]
-            cells = " | ".join(
-                f"{np.median(cols[k]):.0f}/{np.percentile(cols[k], 95):.0f}" for k in parts
-            )
-            print(f"| {mission} | `{solver}` | {cells} | {med[solver] / ref:.2f} |")
+def print_scaling(table: dict, stacks: int = SCALING_STACKS) -> None:
+    """Two tables: levels 1…30 at 13 variables, then 13/20/30/50 variables at 8 levels (the
+    8-level 13-variable row is the same measurement in both)."""
+    names = table["methods"]
+    head = " | ".join(names) + " | cascade (numba) ÷ DAQP"
+    rule = "|---:|---:|" + "---:|" * (len(names) + 1)
+    parts = [
+        ("levels at 13 variables", [r for r in table["rows"] if r["n"] == 13]),
+        ("variables at 8 levels", [r for r in table["rows"] if r["levels"] == 8]),
+    ]
+    for title, rows in parts:
+        print(f"\nScaling, {title} (median µs; {stacks} stacks per point)\n")
+        print(f"| levels | n | {head} |\n{rule}")
+        for r in rows:
+            m = r["median_us"]
+            ratio = m["cascade (numba, warm)"] / m[YARDSTICK]
+            cells = " | ".join(f"{m[k]:.1f}" for k in names)
+            print(f"| {r['levels']} | {r['n']} | {cells} | {ratio:.2f} |")
+    slope = ", ".join(f"{k} {v:.1f}" for k, v in table["per_level_us"].items())
+    print(f"\nCost per extra level at 13 variables (least-squares slope over 1…30, µs): {slope}")
 
 
 def main(argv=None) -> None:
@@ -163,14 +214,15 @@ def main(argv=None) -> None:
     warnings.simplefilter("ignore")
     limit_blas_threads()
     if args.missions:
-        report_missions(args.missions, args.duration)
+        from .mission_speed import print_missions, report_missions
+
+        print_missions(report_missions(args.missions, args.duration))
         return
     repeats = 30 if args.quick else args.repeats
-    print(
-        "JIT / first-call warm-up (s): " + ", ".join(f"{k} {v:.2f}" for k, v in warm_up().items())
-    )
-    report_stacks(5 if args.quick else args.stacks, repeats)
-    report_scaling(max(10, repeats // 10), args.quick)
+    print_warm_up(warm_up())
+    n_stacks = 5 if args.quick else args.stacks
+    print_stacks(stacks_table(n_stacks, repeats), n_stacks)
+    print_scaling(scaling_table(max(10, repeats // 10), args.quick))
 
 
 if __name__ == "__main__":

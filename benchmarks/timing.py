@@ -9,7 +9,11 @@ repetition kept (the machine is shared; the minimum is the least noisy estimate 
   (the cascade's final level, iCAT's damping task); ``Solution.active_sets`` the active rows
   of each level. *other* is the rest of the ``solve`` call (validating, stacking, slack
   bookkeeping). Nothing here re-runs a solver's loop; a solver that does not report level
-  times leaves them NaN.
+  times leaves them NaN. The compiled cascade kernel (``kernel="numba"``, what the missions
+  run) solves every level in one compiled call and reports no per-level time; what it does
+  report is each level's ``Solution.status`` (``closed-form``, ``active-set``, ``locked``) and
+  which path answered (``Solution.extras["kernel"]``: ``numba`` or ``fallback``, ``"warm"``):
+  ``status`` and ``paths`` below hold their shares, for every solver.
 * **DAQP hierarchical**: ``daqp.solve(None, None, A, bupper, blower, sense, break_points)``
   with every row soft (``sense = 8``), bounds ``±1e30`` for free sides and ``break_points`` the
   cumulative row count of each level, i.e. DAQP's own lexicographic LDP solver on the same
@@ -21,7 +25,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections import defaultdict
+from collections import Counter, defaultdict
 
 import numpy as np
 
@@ -91,9 +95,26 @@ def _active_rows(sol, n_levels: int) -> list[float]:
             else float(np.size(a)) for a in sets[:n_levels]]  # fmt: skip
 
 
+def _shares(counter: Counter) -> dict[str, float]:
+    total = sum(counter.values())
+    return {k: v / total for k, v in counter.most_common()} if total else {}
+
+
+def _paths(sol, counter: Counter) -> None:
+    """Count which path answered: ``Solution.extras["kernel"]`` and its warm start."""
+    extras = getattr(sol, "extras", None) or {}
+    path = extras.get("kernel")
+    if path is not None:
+        counter[str(path)] += 1
+        counter["warm"] += bool(extras.get("warm", False))
+    counter["solves"] += 1
+
+
 def _method_times(solver, stacks, index, repeats: int) -> dict:
     totals, norms, others = [], [], []
     per_key, active = defaultdict(list), defaultdict(list)
+    status: defaultdict[int, Counter] = defaultdict(Counter)
+    paths: Counter = Counter()
     failures = 0
     for levels in stacks:
         try:
@@ -106,10 +127,15 @@ def _method_times(solver, stacks, index, repeats: int) -> dict:
         norms.append(norm_t)
         # a solver that times its levels but not the final minimum-norm stage counts it in "other"
         others.append(wall - sum(level_t) - (0.0 if math.isnan(norm_t) else norm_t))
-        for key, t, rows in zip(_keyed(levels, index), level_t, _active_rows(sol, len(levels)),
-                                strict=True):  # fmt: skip
+        _paths(sol, paths)
+        states = list(getattr(sol, "status", None) or [])
+        states += ["–"] * (len(levels) - len(states))
+        for key, t, rows, state in zip(_keyed(levels, index), level_t,
+                                       _active_rows(sol, len(levels)), states[: len(levels)],
+                                       strict=True):  # fmt: skip
             per_key[key].append(t)
             active[key].append(rows)
+            status[key][str(state)] += 1
     return {
         "total_us": _median_us(totals),
         "total_p95_us": _pct_us(totals, 95),
@@ -117,6 +143,8 @@ def _method_times(solver, stacks, index, repeats: int) -> dict:
         "other_us": _median_us(others),
         "level_us": {k: _median_us(v) for k, v in per_key.items()},
         "active_rows": {k: _median(v) for k, v in active.items()},
+        "status": {k: _shares(v) for k, v in status.items()},
+        "paths": dict(paths),
         "failures": failures,
     }
 
@@ -127,7 +155,9 @@ def breakdown(stacks, solver_names, make, scenario, repeats: int = 3) -> dict:
     Returns ``{"methods": {name: {...}}, "levels": [keys], "n": len(stacks), "repeats": r}``
     where each method has ``total_us`` (median of the whole ``solve`` call), ``norm_us``,
     ``other_us``, ``level_us`` (key → median µs of that level, over the stacks holding it) and
-    ``active_rows`` (key → median active rows).
+    ``active_rows`` (key → median active rows), ``status`` (key → share of each
+    ``Solution.status`` at that level) and ``paths`` (counts of ``solves`` and, for the
+    compiled kernel, of the answering path ``numba`` / ``fallback`` and of ``warm`` solves).
     """
     index = unified_index(scenario)
     methods = {name: _method_times(make(name), stacks, index, repeats) for name in solver_names}

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hqp.bench import metrics, optimality, results, solvers, timing, verdict
+from hqp.bench import metrics, optimality, results, solvers, speed_table, timing, verdict
 from hqp.bench.report import render_report
 from hqp.bench.runner import BASE_COLUMNS, run_bench
 from hqp.scenarios import spec
@@ -139,7 +139,9 @@ def test_metrics_values_are_sensible(bench):
 def test_report_and_figures(bench):
     result, out = bench
     text = (out / "report.md").read_text()
-    for heading in ("## Aggregate", "## Speed targets", "## Where the time goes", "### tiny"):
+    headings = ("## Aggregate", "## Speed targets", "## Speed per exercise",
+                "## Where the time goes", "### tiny")  # fmt: skip
+    for heading in headings:
         assert heading in text
     assert "**Verdict**" in text and "hqp bench" in text and "SGM" in text
     for backend in hqp.cli.backend_versions():
@@ -301,3 +303,63 @@ def test_the_time_breakdown_reads_the_solvers_own_level_times():
     assert m["level_us"] == pytest.approx({1: 10.0, 2: 20.0, 3: 30.0})
     assert m["active_rows"] == {1: 2.0, 2: 2.0, 3: 2.0}
     assert math.isnan(m["norm_us"]) and m["failures"] == 0
+
+
+#: What every run of ``hqp bench`` reports about speed (issue #9, deliverable 6).
+SPEED_COLUMNS = ["step_median_us", "step_p95_us", "solve_median_us", "solve_p95_us",
+                 "warmup_build_s", "warmup_first_solve_s", "warmup_s", "daqp_stacks",
+                 "daqp_solve_median_us", "daqp_solve_p95_us", "daqp_median_us", "daqp_p95_us",
+                 "daqp_ratio"]  # fmt: skip
+
+
+def test_every_run_reports_step_solve_warm_up_and_the_ratio_to_daqp_hierarchical(bench):
+    _, out = bench
+    for r in _rows(out):
+        values = {k: float(r[k]) for k in SPEED_COLUMNS}  # a missing column raises KeyError
+        assert all(math.isfinite(v) and v > 0 for v in values.values()), values
+        for prefix in ("step", "solve", "daqp_solve", "daqp"):
+            assert values[f"{prefix}_median_us"] <= values[f"{prefix}_p95_us"]
+        ratio = values["daqp_solve_median_us"] / values["daqp_median_us"]
+        assert values["daqp_ratio"] == pytest.approx(ratio, rel=1e-6)
+        assert values["warmup_build_s"] + values["warmup_first_solve_s"] <= values["warmup_s"]
+        assert 1 < values["daqp_stacks"] <= int(r["steps"])
+
+
+def test_the_warm_up_run_is_not_part_of_the_step_times(bench):
+    result, out = bench
+    stored = results.read_step_times(out / "step_times.parquet")
+    for rec in result.records:
+        assert rec.step_time.size == rec.solve_time.size == rec.row["steps"] == 80
+        assert stored[(rec.scenario, rec.solver)][0].size == 80
+
+
+def test_the_report_shows_the_speed_of_every_run_with_its_daqp_ratio(bench, capsys):
+    result, out = bench
+    text = (out / "report.md").read_text()
+    section = text.split("## Speed per exercise")[1].split("\n## ")[0]
+    for rec in result.records:
+        line = next(x for x in section.splitlines() if x.startswith(f"| tiny | `{rec.solver}` |"))
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert len(cells) == len(speed_table.HEADER)
+        assert cells[-1] == f"{rec.row['daqp_ratio']:.2f}×"
+        assert cells[2] == f"{rec.row['step_median_us']:.0f} / {rec.row['step_p95_us']:.0f}"
+    assert "JIT / import warm-up" in section and "median over exercises" in section
+    speed_table.main([str(out)])
+    printed = capsys.readouterr().out
+    assert all(f"`{s}`" in printed for s in SOLVERS)
+
+
+def test_the_compiled_kernel_reports_its_per_level_status_instead_of_times(bench):
+    result, out = bench
+    kernel = result.breakdown["methods"]["cascade-exact:quadprog"]
+    assert all(math.isnan(t) for t in kernel["level_us"].values())  # no per-level times ...
+    assert kernel["status"].keys() == kernel["level_us"].keys()  # ... but every level's status
+    for shares in kernel["status"].values():
+        assert set(shares) <= {"closed-form", "active-set", "locked"}
+        assert sum(shares.values()) == pytest.approx(1.0)
+    paths = kernel["paths"]
+    assert paths["solves"] == paths.get("numba", 0) + paths.get("fallback", 0) > 0
+    assert "path (solves)" in (out / "report.md").read_text()
+    assert results.load(out).breakdown["methods"]["icat"]["status"].keys() == set(
+        result.breakdown["levels"]
+    )

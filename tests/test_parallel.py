@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 import pytest
-from hqp.bench import execution, parallel, store
+from hqp.bench import execution, parallel, results, store
 from hqp.bench.rebuild import render_report as run_report
 from hqp.bench.runner import run_bench
 from hqp.bench.solvers import BenchError
@@ -34,7 +34,7 @@ TRAJECTORY_TIMES = {"kinematics_time", "task_time", "solve_time", "step_time"}
 
 
 def is_timing(column: str) -> bool:
-    return column.endswith("_us") or column == "wall_s"
+    return results.is_timing(column)
 
 
 def untimed_rows(out) -> list[dict]:
