@@ -189,6 +189,9 @@ def _run(args: argparse.Namespace) -> int:
             f"  {a['solver']:<24} {verdict}step SGM {a['sgm_step_us']:.0f} µs "
             f"(×{a['sgm_step_rel']:.2f})  lex-optimal steps {a['lex_optimal_pct']:.1f} %"
         )
+    from .speed_table import ratio_summary
+
+    print("  " + ratio_summary(result.rows))
     return 0
 
 

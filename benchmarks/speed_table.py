@@ -10,8 +10,8 @@ One row per (exercise, solver) of a benchmark's stored results (``results.csv``)
 * *vs DAQP* — the solver and DAQP's hierarchical mode on the same stacks sampled from the run
   (:func:`benchmarks.yardstick.daqp_ratio`): both medians in µs and their ratio.
 
-``python -m hqp.bench.speed_table DIR`` prints the table of a benchmark folder (what the README's
-performance section shows).
+``python -m hqp.bench.speed_table DIR [--by-exercise]`` prints the table of a benchmark folder
+(``--by-exercise``: one row per exercise, the solvers side by side, as in the README).
 """
 
 from __future__ import annotations
@@ -61,6 +61,28 @@ def speed_rows(rows: list[dict]) -> list[list[str]]:
     return body
 
 
+def exercise_table(rows: list[dict], solvers: list[str]) -> str:
+    """One row per exercise, per solver its step and solve median / p95 and ÷ DAQP (µs)."""
+    by_key = {(str(r["scenario"]), str(r["solver"])): r for r in rows}
+    exercises = list(dict.fromkeys(str(r["scenario"]) for r in rows))
+    header = ["exercise"]
+    for s in solvers:
+        header += [f"`{s}` step", "solve", "÷ DAQP"]
+    body = []
+    for name in exercises:
+        cells = [name]
+        for s in solvers:
+            r = by_key.get((name, s), {})
+            value = num(r, "daqp_ratio")
+            cells += [
+                _pair(r, "step_median_us", "step_p95_us"),
+                _pair(r, "solve_median_us", "solve_p95_us"),
+                f"{value:.2f}×" if math.isfinite(value) else "–",
+            ]
+        body.append(cells)
+    return table(header, body, "l" + "r" * (len(header) - 1))
+
+
 def ratio_summary(rows: list[dict]) -> str:
     """Per solver, the median over exercises of the ratio to DAQP hierarchical and its range."""
     by_solver: dict[str, list[float]] = {}
@@ -93,9 +115,10 @@ def warmup_summary(rows: list[dict]) -> str:
     parts = [f"`{s}` {max(v):.2f} s" for s, v in by_solver.items()]
     return (
         "JIT / import warm-up (largest build + first solve of a run, i.e. the first run of a "
-        "worker process: numba's compile, or the load of its on-disk cache, and the imports): "
-        + "; ".join(parts)
-        + ". It is reported apart: the timed runs start after the warm-up run."
+        "worker process: the imports, numba's compile or the load of its on-disk cache; the "
+        "`cascade:*` solvers share one kernel, so only the first of them in a process pays "
+        "it): " + "; ".join(parts) + ". It is reported apart: the timed runs start after the "
+        "warm-up run."
     )
 
 
@@ -128,11 +151,18 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description="print a benchmark folder's speed table")
     parser.add_argument("folder", help="an `hqp bench --out` folder")
     parser.add_argument("--solvers", nargs="*", help="only these solvers")
+    parser.add_argument(
+        "--by-exercise", action="store_true", help="one row per exercise, solvers side by side"
+    )
     args = parser.parse_args(argv)
     rows = results.read_csv(results.Path(args.folder) / "results.csv")
     if args.solvers:
         rows = [r for r in rows if r["solver"] in args.solvers]
-    print(table(HEADER, speed_rows(rows), "ll" + "r" * (len(HEADER) - 2)))
+    if args.by_exercise:
+        solvers = args.solvers or list(dict.fromkeys(str(r["solver"]) for r in rows))
+        print(exercise_table(rows, solvers))
+    else:
+        print(table(HEADER, speed_rows(rows), "ll" + "r" * (len(HEADER) - 2)))
     print()
     print(ratio_summary(rows))
     warm = warmup_summary(rows)

@@ -116,6 +116,11 @@ def _method_times(solver, stacks, index, repeats: int) -> dict:
     status: defaultdict[int, Counter] = defaultdict(Counter)
     paths: Counter = Counter()
     failures = 0
+    for levels in stacks[:1]:  # untimed: this process's JIT compile or cache load, if any
+        try:
+            solver.solve(levels)
+        except Exception:
+            pass
     for levels in stacks:
         try:
             wall, sol = _timed(solver, levels, repeats)

@@ -11,7 +11,8 @@ hqp.bench.stack_speed`` (docs/benchmark.md):
   solver object is the one given: a warm-starting solver (the compiled cascade) solves stack
   ``i`` first warm from stack ``i − 1``, then warm from itself, as in a control loop. The
   solver's time is its whole ``solve`` call (validation, stacking, the ``Solution``); DAQP's is
-  the C call on rows already laid out (``daqp_problem``), which favours DAQP.
+  the C call on rows already laid out (``daqp_problem``), which favours DAQP. The first stack is
+  solved once, untimed, before anything is timed.
 * :func:`first_call` — the seconds of building a solver (module imports: numba and the kernel
   module on the first build in a process) and of its first solve (numba's compile, or the load
   of its on-disk cache, on the first call in a process). Reported apart from every step time;
@@ -39,6 +40,16 @@ def _solve_time(solver, levels) -> float:
     return time.perf_counter() - start
 
 
+def _untimed_first_solve(solver, stacks) -> None:
+    """One solve before any timing, so that no timed call pays a JIT compile or cache load
+    (a no-op cost once the process has run the solver)."""
+    for levels in stacks[:1]:
+        try:
+            solver.solve(levels)
+        except Exception:  # the timed loop counts the failure
+            pass
+
+
 def daqp_ratio(solver, stacks, repeats: int = DAQP_REPEATS) -> dict:
     """Solver vs DAQP hierarchical on ``stacks`` (see the module docstring).
 
@@ -53,6 +64,7 @@ def daqp_ratio(solver, stacks, repeats: int = DAQP_REPEATS) -> dict:
     except ImportError:
         return {"available": False, "reason": "daqp is not installed", "n": 0}
     mine, theirs, not_optimal, failures = [], [], 0, 0
+    _untimed_first_solve(solver, stacks)
     for levels in stacks:
         try:
             best = min(_solve_time(solver, levels) for _ in range(repeats))

@@ -184,6 +184,7 @@ def test_cli_runs(tiny_path, tmp_path, capsys):
     assert code == 0
     rows = _rows(tmp_path)
     assert len(rows) == 1 and rows[0]["mode"] == "quick" and int(rows[0]["steps"]) == 40
+    assert "Solve ÷ DAQP hierarchical on the same stacks" in capsys.readouterr().out
     assert "hqp bench --quick" in (tmp_path / "report.md").read_text()
 
 
@@ -347,6 +348,9 @@ def test_the_report_shows_the_speed_of_every_run_with_its_daqp_ratio(bench, caps
     speed_table.main([str(out)])
     printed = capsys.readouterr().out
     assert all(f"`{s}`" in printed for s in SOLVERS)
+    speed_table.main([str(out), "--by-exercise"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[2].startswith("| tiny |") and lines[2].count("×") == len(SOLVERS)
 
 
 def test_the_compiled_kernel_reports_its_per_level_status_instead_of_times(bench):

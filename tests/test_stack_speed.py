@@ -34,7 +34,8 @@ def test_daqp_ratio_times_every_stack_alike_and_counts_a_failing_one():
     solver = _Counting()
     d = yardstick.daqp_ratio(solver, stacks, repeats=2)
     assert d["available"] and d["n"] == 2 and d["failures"] == 1
-    assert solver.calls == 2 * 2 + 1  # the failing stack stops at its first call
+    # one untimed first solve, 2 per good stack; the failing stack stops at its first call
+    assert solver.calls == 1 + 2 * 2 + 1
     assert d["ratio"] == pytest.approx(d["solve_median_us"] / d["daqp_median_us"])
     assert d["solve_median_us"] <= d["solve_p95_us"] and d["daqp_median_us"] <= d["daqp_p95_us"]
     assert d["daqp_not_optimal"] in (0, 1, 2)
