@@ -75,11 +75,11 @@ def report_missions(names, duration: float | None, repeats: int = 2,
 def print_missions(rows: list[dict]) -> None:
     print("\nWhole steps, median/p95 µs over every step of the timed runs")
     print(
-        "\n| mission | solver | kinematics | tasks | solve | whole step | step ÷ reference "
+        "\n| mission | solver | steps | kinematics | tasks | solve | whole step | step ÷ reference "
         "| warm-up: first solve / build (ms) | solve / DAQP hier. on sampled stacks (µs) "
         "| ÷ DAQP hier. |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         cells = " | ".join(f"{r['median_us'][k]:.0f}/{r['p95_us'][k]:.0f}" for k in PARTS)
         warm = f"{r['warmup_first_solve_s'] * 1e3:.1f} / {r['warmup_build_s'] * 1e3:.1f}"
@@ -88,7 +88,5 @@ def print_missions(rows: list[dict]) -> None:
             if "daqp_ratio" in r
             else "– | –"
         )
-        print(
-            f"| {r['mission']} | `{r['solver']}` | {cells} | {r['step_ratio']:.2f} | {warm} "
-            f"| {daqp} |"
-        )
+        head = f"| {r['mission']} | `{r['solver']}` | {r['steps']} | {cells}"
+        print(f"{head} | {r['step_ratio']:.2f} | {warm} | {daqp} |")
