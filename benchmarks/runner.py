@@ -117,6 +117,59 @@ def reproduce_command(out, scenarios=None, solver_names=None, quick=False, opt_e
     return shlex.join(parts)
 
 
+def _checked_numbers(quick, opt_every, duration, jobs, stacks, daqp_stacks):
+    """``(opt stride, jobs, breakdown stacks, DAQP stacks)``, or :class:`BenchError`."""
+    if duration is not None and not (duration > 0 and math.isfinite(duration)):
+        raise solvers.BenchError(f"--duration must be a positive number of seconds, got {duration}")
+    every = int(opt_every) if opt_every else (QUICK_OPT_EVERY if quick else FULL_OPT_EVERY)
+    if every < 1:
+        raise solvers.BenchError(f"--opt-every must be ≥ 1, got {opt_every}")
+    jobs = parallel.validate_jobs(jobs)
+    n_stacks = stacks if stacks is not None else (QUICK_STACKS if quick else FULL_STACKS)
+    default_daqp = QUICK_DAQP_STACKS if quick else FULL_DAQP_STACKS
+    n_daqp = int(daqp_stacks) if daqp_stacks is not None else default_daqp
+    if n_daqp < 0:
+        raise solvers.BenchError(f"daqp_stacks must be ≥ 0, got {daqp_stacks}")
+    return every, jobs, n_stacks, n_daqp
+
+
+def _pair_tasks(scenario_list, selection, quick, duration, every, n_stacks, n_daqp):
+    """One :class:`PairTask` per scenario × solver, and the solver whose stacks are sampled for
+    the time breakdown (the first cascade, else the first solver)."""
+
+    def horizon(sc) -> float:
+        if duration is not None:
+            return float(duration)
+        return float(sc.quick_duration if quick else sc.duration)
+
+    stack_source = next((s for s in selection.solvers if solvers.is_cascade(s)), None)
+    stack_source = stack_source or selection.solvers[0]
+    tasks = [
+        PairTask(
+            sc, name, horizon(sc), quick, every, n_stacks if name == stack_source else 0, n_daqp
+        )  # fmt: skip
+        for sc in scenario_list
+        for name in selection.solvers
+    ]
+    return tasks, stack_source
+
+
+def _time_largest(result: BenchResult, stacks_largest, selection) -> None:
+    """Per-level breakdown, DAQP yardstick and reference agreement on the largest exercise's
+    sampled stacks, into ``result``."""
+    sc_largest = next(s for s in result.scenarios if s.name == result.largest["scenario"])
+    _, ref = solvers.reference_for("icat")
+    with parallel.single_threaded_blas():
+        result.breakdown = timing.breakdown(
+            stacks_largest, selection.solvers, solvers.make, sc_largest
+        )
+        result.daqp = timing.daqp_yardstick(stacks_largest, ref)
+        _, ref_b = solvers.reference_for("cascade:quadprog")
+        if ref is not None and ref_b is not None and ref.backend != ref_b.backend:
+            result.agreement = optimality.reference_agreement(stacks_largest, ref, ref_b)
+            result.agreement["pair"] = f"cascade:{ref.backend} vs cascade:{ref_b.backend}"
+
+
 def run_bench(
     out,
     scenarios=None,
@@ -141,33 +194,14 @@ def run_bench(
     start = time.perf_counter()
     scenario_list, broken = resolve_scenarios(scenarios)
     selection = solvers.select(solver_names)
-    if duration is not None and not (duration > 0 and math.isfinite(duration)):
-        raise solvers.BenchError(f"--duration must be a positive number of seconds, got {duration}")
-    every = int(opt_every) if opt_every else (QUICK_OPT_EVERY if quick else FULL_OPT_EVERY)
-    if every < 1:
-        raise solvers.BenchError(f"--opt-every must be ≥ 1, got {opt_every}")
-    jobs = parallel.validate_jobs(jobs)
-    n_stacks = stacks if stacks is not None else (QUICK_STACKS if quick else FULL_STACKS)
-    default_daqp = QUICK_DAQP_STACKS if quick else FULL_DAQP_STACKS
-    n_daqp = int(daqp_stacks) if daqp_stacks is not None else default_daqp
-    if n_daqp < 0:
-        raise solvers.BenchError(f"daqp_stacks must be ≥ 0, got {daqp_stacks}")
+    every, jobs, n_stacks, n_daqp = _checked_numbers(
+        quick, opt_every, duration, jobs, stacks, daqp_stacks
+    )
     out = check_out_dir(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
-
-    def horizon(sc) -> float:
-        if duration is not None:
-            return float(duration)
-        return float(sc.quick_duration if quick else sc.duration)
-
-    stack_source = next((s for s in selection.solvers if solvers.is_cascade(s)), None)
-    stack_source = stack_source or selection.solvers[0]
-    tasks = [
-        PairTask(sc, name, horizon(sc), quick, every, n_stacks if name == stack_source else 0,
-                 n_daqp)  # fmt: skip
-        for sc in scenario_list
-        for name in selection.solvers
-    ]
+    tasks, stack_source = _pair_tasks(
+        scenario_list, selection, quick, duration, every, n_stacks, n_daqp
+    )
     settings = execution.settings(quick, every, n_stacks, tasks, stack_source, n_daqp)
     stored = execution.stored_runs(out, settings, tasks) if resume else {}
     executor = parallel.make_executor(jobs, scheduler)  # connects to the scheduler: may raise
@@ -179,35 +213,16 @@ def run_bench(
         out, scenarios, solver_names, quick, opt_every, duration, plots, shown_jobs
     )
     result = BenchResult(
-        out=out,
-        command=command,
-        quick=quick,
-        scenarios=scenario_list,
-        solvers=selection.solvers,
-        skipped_backends=selection.skipped,
-        skipped_scenarios=broken,
-        records=[],
-        machine_start=machine.info(),
-        load_end="",
-        opt_every=every,
-        executor=executor.description,
-        resumed=len(stored),
-    )
+        out=out, command=command, quick=quick, scenarios=scenario_list,
+        solvers=selection.solvers, skipped_backends=selection.skipped,
+        skipped_scenarios=broken, records=[], machine_start=machine.info(), load_end="",
+        opt_every=every, executor=executor.description, resumed=len(stored),
+    )  # fmt: skip
     outcomes = execution.execute(result, tasks, stored, executor, plots, progress, log, start)
     result.records = [outcomes[(t.scenario.name, t.solver)].record for t in tasks]
     stacks_largest = execution.largest_stacks(result, tasks, outcomes, stack_source)
     if stacks_largest:
-        sc_largest = next(s for s in scenario_list if s.name == result.largest["scenario"])
-        _, ref = solvers.reference_for("icat")
-        with parallel.single_threaded_blas():
-            result.breakdown = timing.breakdown(
-                stacks_largest, selection.solvers, solvers.make, sc_largest
-            )
-            result.daqp = timing.daqp_yardstick(stacks_largest, ref)
-            _, ref_b = solvers.reference_for("cascade:quadprog")
-            if ref is not None and ref_b is not None and ref.backend != ref_b.backend:
-                result.agreement = optimality.reference_agreement(stacks_largest, ref, ref_b)
-                result.agreement["pair"] = f"cascade:{ref.backend} vs cascade:{ref_b.backend}"
+        _time_largest(result, stacks_largest, selection)
     result.load_end = machine.load_average()
     result.wall_s = time.perf_counter() - start
     write_outputs(result, plots=plots)

@@ -140,6 +140,25 @@ def run_sweep(
         "started": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
     }
     sweep_store.write_manifest(out, manifest)
+    sc, tasks = _pending(manifest, done)
+    total = manifest["samples"] * len(manifest["solvers"])
+    finished_now = [0]
+    start = time.perf_counter()
+    try:
+        _execute(out, executor, tasks, total, f"hqp sweep {sc.name}", (progress, log), finished_now)
+    finally:
+        session.update(
+            runs=finished_now[0],  # finished in this session
+            wall_s=time.perf_counter() - start,
+            load_end=machine.load_average(),
+        )
+        manifest["sessions"].append(session)
+        sweep_store.write_manifest(out, manifest)
+    return render_sweep(out, plots=plots)
+
+
+def _pending(manifest: dict, done: set):
+    """The campaign's scenario and its (sample, solver) runs not yet stored."""
     sc = spec.load(manifest["scenario_path"])
     variations = sampling.Variations(**manifest["variations"])
     tasks = [
@@ -148,21 +167,26 @@ def run_sweep(
         for name in manifest["solvers"]
         if (i, name) not in done
     ]
-    total = manifest["samples"] * len(manifest["solvers"])
-    bar = progress_bar(total, progress, f"hqp sweep {sc.name}", "run", log)
+    return sc, tasks
+
+
+def _execute(out: Path, executor, tasks, total: int, label: str, display, counter: list) -> None:
+    """Run ``tasks`` on ``executor``, appending each row to the store as it arrives (a progress
+    bar, or one line per run with ``log``); ``counter[0]`` counts the runs finished so far."""
+    progress, log = display
+    bar = progress_bar(total, progress, label, "run", log)
     bar.update(total - len(tasks))
     writer = sweep_store.RowWriter(out)
-    start = time.perf_counter()
-    count = [total - len(tasks)]
 
     def finished(_: int, row: dict) -> None:
         writer.write(row)
         bar.update(1)
-        count[0] += 1
+        counter[0] += 1
         if getattr(bar, "lines", False):
             status = row["error"] or ("pass" if row.get("success") else "fail")
             print(
-                f"[{count[0]}/{total}] sample {row['sample']} · {row['solver']}: {status}",
+                f"[{total - len(tasks) + counter[0]}/{total}] sample {row['sample']} · "
+                f"{row['solver']}: {status}",
                 file=sys.stderr,
                 flush=True,
             )
@@ -173,14 +197,6 @@ def run_sweep(
         bar.close()
         writer.close()
         executor.close()
-        session.update(
-            runs=count[0] - (total - len(tasks)),  # finished in this session
-            wall_s=time.perf_counter() - start,
-            load_end=machine.load_average(),
-        )
-        manifest["sessions"].append(session)
-        sweep_store.write_manifest(out, manifest)
-    return render_sweep(out, plots=plots)
 
 
 def _previous(out: Path, old: dict | None, manifest: dict, resume: bool) -> set:

@@ -17,8 +17,6 @@ MAX_FUNCTION_LINES = 60
 #: an entry is no longer needed, so that the list only shrinks.
 KNOWN_LONG = {
     "robots/model.py:__init__",  # issue 9
-    "benchmarks/runner.py:run_bench",  # issue 13
-    "benchmarks/sweep.py:run_sweep",  # issue 13
     # numba kernels (issue 9): nopython code takes arrays, not objects, so each compiled path
     # spells out its arguments and work arrays; split further, it would copy them per call
     "hqp/_kernel.py:_solve_level",
