@@ -62,6 +62,27 @@ def kinematic_hessian(raw: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
+def _checked_structure(model: pin.Model, name: str, base_frame: str, flange_frame: str):
+    """The base frame of a UVMS model, after checking its structure: a free flyer as joint 1,
+    1-DoF arm joints, both frames present, the base fixed to the vehicle."""
+    if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+        raise ConfigurationError(f"{name}: joint 1 must be the vehicle's free flyer")
+    bad = [
+        model.names[j]
+        for j in range(2, model.njoints)
+        if model.joints[j].nq != 1 or model.joints[j].nv != 1
+    ]
+    if bad:
+        raise ConfigurationError(f"{name}: arm joints {bad} are not 1-DoF")
+    for frame in (base_frame, flange_frame):
+        if not model.existFrame(frame):
+            raise ConfigurationError(f"{name}: no frame {frame!r}")
+    base = model.frames[model.getFrameId(base_frame)]
+    if base.parentJoint != 1:
+        raise ConfigurationError(f"{name}: base frame {base_frame!r} is not fixed to the vehicle")
+    return base
+
+
 class UVMSModel:
     """A floating vehicle with an arm; see :func:`load`.
 
@@ -86,23 +107,7 @@ class UVMSModel:
         has_altitude_sensor: bool = False,
     ) -> None:
         model = pin.Model(pin_model)  # own copy: the tool frame is moved below
-        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
-            raise ConfigurationError(f"{name}: joint 1 must be the vehicle's free flyer")
-        bad = [
-            model.names[j]
-            for j in range(2, model.njoints)
-            if model.joints[j].nq != 1 or model.joints[j].nv != 1
-        ]
-        if bad:
-            raise ConfigurationError(f"{name}: arm joints {bad} are not 1-DoF")
-        for frame in (base_frame, flange_frame):
-            if not model.existFrame(frame):
-                raise ConfigurationError(f"{name}: no frame {frame!r}")
-        base = model.frames[model.getFrameId(base_frame)]
-        if base.parentJoint != 1:
-            raise ConfigurationError(
-                f"{name}: base frame {base_frame!r} is not fixed to the vehicle"
-            )
+        base = _checked_structure(model, name, base_frame, flange_frame)
 
         self.name = name
         self.n_arm = model.nv - 6

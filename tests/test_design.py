@@ -16,7 +16,6 @@ MAX_FUNCTION_LINES = 60
 #: Known excesses in other issues' files, each to be removed by its owner; the test fails when
 #: an entry is no longer needed, so that the list only shrinks.
 KNOWN_LONG = {
-    "robots/model.py:__init__",  # issue 9
     # numba kernels (issue 9): nopython code takes arrays, not objects, so each compiled path
     # spells out its arguments and work arrays; split further, it would copy them per call
     "hqp/_kernel.py:_solve_level",
