@@ -4,9 +4,9 @@ It computes what :mod:`hqp.cascade` computes — the same levels, locks and tole
 rows of the whole hierarchy stacked into one matrix ``J`` (``ptr[k]:ptr[k+1]`` are level ``k``'s
 rows), with three paths per level:
 
-1. **Closed form**: Tikhonov/min-norm least squares of the level's equality rows in the locked
-   nullspace ``x + Z z``; accepted when it meets the level's inequality rows and every locked
-   inequality (``FEASIBILITY_TOL``), exactly as the reference.
+1. **Closed form**: Tikhonov/min-norm least squares of the level's equality and ``l = u`` rows
+   in the locked nullspace ``x + Z z``; accepted when it meets the level's inequality rows and
+   every locked inequality (``FEASIBILITY_TOL``), exactly as the reference.
 2. **Active set with a KKT certificate**. The level objective ``½Σ dist²(J_i ẏ, [l_i, u_i])``
    is a convex, C¹, piecewise quadratic; a *guess* names, for each inequality row, the piece
    (``side`` −1: below ``l``, +1: above ``u``, 0: inside) and, for each locked inequality, whether
@@ -41,7 +41,11 @@ from ._active_set import (
 from ._linalg import min_norm_lstsq
 
 OK = 0
+#: A level's active set was not certified: ``status`` of that level is set to 0 (every level
+#: before it has its status; all of them set means the final minimum-norm stage).
 FALLBACK = 1
+#: The answer is not finite (overflow).
+NOT_FINITE = 2
 #: Per-level status codes written to ``status`` (0 unused).
 CLOSED_FORM, ACTIVE_SET, LOCKED = 1, 2, 3
 
@@ -52,13 +56,13 @@ def _lock(
 ):  # pragma: no cover - compiled
     """Lock level rows ``a:b`` at ``x``: pinned rows into ``Z``, the others as inequalities.
 
-    Pinned: ``l = u`` rows, equality rows (unless ``closed_form``: ``Z`` already excludes them)
+    Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them)
     and, after an active-set solve, rows with ``|w| > active_tol``. Returns ``(Z, ng)``.
     """
     pinned = np.empty(b - a, dtype=np.int64)
     npin = 0
     for i in range(a, b):
-        if kind[i] == 3 or (closed_form and kind[i] == 0):
+        if kind[i] == 3 or (closed_form and kind[i] <= 1):
             continue
         v = _row_dot(J, i, x)
         w = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
@@ -287,7 +291,7 @@ def solve(
         eq = np.empty(b - a, dtype=np.int64)
         m_eq = 0
         for i in range(a, b):
-            if kind[i] == 0:
+            if kind[i] <= 1:  # equality rows and l = u rows: the same least-squares rows
                 eq[m_eq] = i
                 m_eq += 1
         mu_k = mu if m_eq > 0 else 0.0
@@ -306,7 +310,7 @@ def solve(
             Zc = Z @ np.ascontiguousarray(Q[:, kq:])
         feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)
         for i in range(a, b):
-            if feasible and (kind[i] == 1 or kind[i] == 2):
+            if feasible and kind[i] == 2:
                 v = _row_dot(J, i, cand)
                 if v < lo[i] - _tol(feas_tol, lo[i]) or v > up[i] + _tol(feas_tol, up[i]):
                     feasible = False
@@ -343,6 +347,7 @@ def solve(
             True,
         )
         if not ok:
+            status[k] = 0  # the level the caller reports as needing the fallback
             return FALLBACK
         x[:] = y
         Z, ng = _lock(J, lo, up, kind, a, b, x, Z, False, active_tol, rank_tol, gidx, ng, glo, gup)
@@ -379,7 +384,7 @@ def solve(
             x[:] = y
     for i in range(n):
         if not np.isfinite(x[i]):
-            return FALLBACK
+            return NOT_FINITE
     for i in range(M):
         v = _row_dot(J, i, x)
         w[i] = max(v - up[i], 0.0) + min(v - lo[i], 0.0)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import active_set
 from .active_set import LsiProblem, graded_lstsq, row_norms
 from .hierarchy import StackedLevel
 from .level_qp import solve_level_qp
@@ -125,6 +126,8 @@ class _Run:
         if Zr.shape[1] == 0:  # nothing this level can move: no QP with no variables
             return False
         T, inv_sigma = self._scaled_basis(Zr, rows)
+        x_start = self.x
+        damped = self._damped(rows)
         reasons = []
         for _ in range(2):
             problem, v0 = self._pose(T, inv_sigma, rows)
@@ -135,11 +138,59 @@ class _Run:
             self.x = self.x + T @ answer.v[: T.shape[1]]
             start = float(np.linalg.norm(problem.f))
             left = float(np.linalg.norm(problem.E @ answer.v - problem.f))
-            if self.solver.damping > 0 or not left < REFINE_RATIO * start:
+            if damped or not left < REFINE_RATIO * start:
                 break
+        if not damped:  # a damped level's optimum is unique: nothing to choose
+            reason = self._min_change(k, T, inv_sigma, rows, x_start)
+            if reason:
+                reasons.append(reason)
         if reasons:
             self.fallbacks[k - 1] = "; ".join(reasons)
         return True
+
+    def _damped(self, rows: _UnitRows) -> bool:
+        """Is the level damped? Those with equality rows, when ``damping > 0`` (docs/cascade.md)."""
+        return self.solver.damping > 0 and rows.E.shape[0] > 0
+
+    def _min_change(self, k, T, inv_sigma, rows, x_start) -> str | None:
+        """Move to the point of the level's optimal face closest to ``x_start`` (min ‖Δẏ‖).
+
+        A level whose optimum is not unique (inequalities met, or rows that leave directions
+        free) may end anywhere on its optimal face; the backend and the active set end at a
+        *basic* point of the scaled coordinates ``u``, which moves ``ẏ`` by ``1/σ`` along
+        directions a near-singular row barely sees. Those excursions (‖ẏ‖ 1e8 … 1e14) make every
+        relative tolerance of the lower levels too coarse. The optimal face is the feasible set
+        with ``E v`` fixed at its optimal value (the objective ½‖E v − f‖² is strictly convex in
+        ``E v``); on it ``min ‖Δẏ‖² = ‖V ᵀZrᵀ(ẏ − x_start) + Σ⁻¹u‖²`` is again an LSI problem,
+        solved by hqp's active set from the optimum itself (feasible by construction).
+        """
+        problem, v_opt = self._pose(T, inv_sigma, rows)
+        r = T.shape[1]
+        if r == 0:
+            return None
+        norms = row_norms(problem.E)
+        keep = norms > 0
+        E_unit = problem.E[keep] / norms[keep, None]
+        e_opt = E_unit @ v_opt
+        W = T * inv_sigma**-1.0  # Zr V: orthonormal columns
+        objective = np.hstack([np.diag(inv_sigma), np.zeros((r, v_opt.size - r))])
+        face = LsiProblem(
+            objective,
+            -(W.T @ (self.x - x_start)),
+            np.vstack([problem.M, E_unit]),
+            np.concatenate([problem.lo, e_opt]),
+            np.concatenate([problem.up, e_opt]),
+            problem.offset,
+        )
+        v, ok = active_set.solve(face, v_opt, self.num)
+        if not ok:
+            return "minimum-change step not certified: the level optimum kept"
+        # The active set's last point depends on its path (v + α·step), hence on the last bits of
+        # the backend's answer; solved again on the active set it found, it does not.
+        exact, ok = active_set.polish(face, v, self.num)
+        v = exact if ok else v
+        self.x = self.x + T @ v[:r]
+        return None
 
     def _pose(self, T: np.ndarray, inv_sigma: np.ndarray, rows: _UnitRows):
         """The level's :class:`LsiProblem` around the current ``x`` and its feasible start."""
@@ -147,7 +198,7 @@ class _Run:
         r, mc = T.shape[1], C.shape[0]
         blocks = [np.hstack([(E * rows.e_norm[:, None]) @ T, np.zeros((E.shape[0], mc))])]
         f = [(rows.e_target - E @ x) * rows.e_norm]
-        if self.solver.damping > 0 and E.shape[0]:  # μ‖Δẏ‖² = μ‖Σ⁻¹u‖²
+        if self._damped(rows):  # μ‖Δẏ‖² = μ‖Σ⁻¹u‖²
             blocks.append(
                 np.hstack([np.sqrt(self.solver.damping) * np.diag(inv_sigma), np.zeros((r, mc))])
             )

@@ -13,7 +13,8 @@
   certified by its KKT conditions, so a warm solve returns the cold solve's optimum;
 * **fallback**: when the kernel cannot certify a level (or raises, or is not installed) the
   solve is redone by the reference numpy cascade on the chosen backend, so valid input never
-  fails on the fast path either. ``Solution.extras["kernel"]`` says which path answered.
+  fails on the fast path either. ``Solution.extras["kernel"]`` says which path answered, and
+  ``Solution.fallbacks`` names the level the kernel could not certify and why.
 """
 
 from __future__ import annotations
@@ -117,15 +118,12 @@ class KernelCascade:
                 w,
                 status,
             )
-        except Exception:  # never let the fast path fail where the reference would not
-            code = self._kernel.FALLBACK
+        except Exception as exc:  # never let the fast path fail where the reference would not
+            code, error = -1, exc
+        else:
+            error = None
         if code != self._kernel.OK:
-            status[:] = 0  # no kept statuses from a failed solve
-            self.counts["fallback"] += 1
-            sol = self.reference.solve(levels)
-            sol.extras["kernel"] = "fallback"
-            sol.solve_time = time.perf_counter() - start
-            return sol
+            return self._fallback(levels, self._fallback_reason(code, status, error), start)
         self.counts["kernel"] += 1
         self.counts["warm"] += warm
         bounds = self._bounds[key]
@@ -137,6 +135,34 @@ class KernelCascade:
             solve_time=time.perf_counter() - start,
             qp_calls=0,
             extras={"kernel": "numba", "warm": warm},
+        )
+
+    def _fallback(self, levels, reason: tuple[int, str], start: float) -> Solution:
+        """The reference's solve, its ``fallbacks`` naming the level the kernel gave up on."""
+        level, why = reason
+        self.counts["fallback"] += 1
+        sol = self.reference.solve(levels)
+        sol.extras["kernel"] = "fallback"
+        own = sol.fallbacks.get(level)
+        sol.fallbacks[level] = f"{why}; whole solve redone by the numpy reference cascade" + (
+            f" ({own})" if own else ""
+        )
+        sol.solve_time = time.perf_counter() - start
+        return sol
+
+    def _fallback_reason(self, code: int, status: np.ndarray, error) -> tuple[int, str]:
+        """``(level index as in Solution.fallbacks, why)`` of a kernel solve that failed."""
+        if error is not None:
+            status[:] = 0
+            return 0, f"numba kernel raised {type(error).__name__}: {error}"
+        if code == self._kernel.NOT_FINITE:
+            status[:] = 0
+            return int(status.size), "numba kernel answer not finite"
+        unset = np.flatnonzero(status == 0)
+        status[:] = 0  # no kept statuses from a failed solve
+        level = int(unset[0]) if unset.size else int(status.size)  # size: the min-norm stage
+        return level, (
+            f"numba kernel: active set not certified within {MAX_ACTIVE_SET_ITERATIONS} updates"
         )
 
     def _structure(self, key: tuple, levels: Sequence[Level]):

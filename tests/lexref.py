@@ -30,6 +30,9 @@ FEAS_RTOL = 1e-11  #: violation of a unit row accepted, relative to ‖x‖ (+ 1
 STAT_RTOL = 1e-8  #: KKT stationarity residual accepted, relative to the gradient's terms
 ACTIVE_RTOL = 1e-9  #: a row this close (relative) to a bound counts as active
 MAX_ITER_PER_ROW = 30
+#: The final minimum-norm level may change a level optimum by at most this fraction of the
+#: exactness criterion's tolerance (``1e-8 |r| + 1e-10``) for the case to count as certified.
+DRIFT_RESOLUTION = 1e-2
 
 
 @dataclass
@@ -236,8 +239,12 @@ def solve(levels) -> LexRef:
     x = _active_set(qp, x)
     worst = max(worst, level_certificate(qp, x))
     final = [float(np.sum((A @ x - np.clip(A @ x, lo, hi)) ** 2)) for A, lo, hi in levels]
-    # the final level may only move x within the locks: the level optima must not change
+    # The final level may only move x within the locks: the level optima must not change. The
+    # change is judged at a resolution DRIFT_RESOLUTION finer than the exactness criterion
+    # (1e-8 relative, 1e-10 absolute): a level optimum of 1e-20 may move by round-off 1e-16.
     drift = max(
-        (abs(a - b) / (1e-10 + abs(b)) for a, b in zip(final, residuals, strict=True)), default=0.0
+        (abs(a - b) / (1e-8 * abs(b) + 1e-10) for a, b in zip(final, residuals, strict=True)),
+        default=0.0,
     )
-    return LexRef(x, final, certified=worst <= 1.0 and drift <= 1e-6, worst_certificate=worst)
+    certified = worst <= 1.0 and drift <= DRIFT_RESOLUTION
+    return LexRef(x, final, certified=certified, worst_certificate=worst)

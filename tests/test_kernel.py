@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import references as R
+import references_damped
 from hqp.bench.stack_speed import uvms_like_stack
 from test_cascade import equality_levels, row_task_levels
 
@@ -118,19 +119,27 @@ def _drift(task, s, rng):
     return hqp.Inequality(J, task.lower, task.upper)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open: the reworked numpy reference's damped level QP (issue 8) differs from the kernel"
-    " and from the previous reference by up to 2.6e-3 relative on 7 of these 10 stacks, while"
-    " the kernel and the previous reference agree to 2e-8; undamped, all agree (tests above)",
-)
-def test_kernel_matches_the_reference_cascade_on_uvms_like_stacks_with_damping():
-    for seed in range(10):
-        levels = uvms_like_stack(seed)
-        a = fast(damping=1e-3).solve(levels)
-        b = hqp.CascadeQP("quadprog", damping=1e-3).solve(levels)
-        assert a.extras["kernel"] == "numba"
-        assert max(level_errors(a.residuals, b.residuals)) <= 1e-7, seed
+#: Agreement with the independent damped reference (tests/references_damped.py): its locked
+#: inequalities are widened by up to 1e-9 (quadprog at degenerate vertices), which moves its
+#: level optima by ~1e-9 relative (measured ≤ 6e-9 on these stacks).
+DAMPED_REFERENCE_TOL = 1e-7
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_kernel_and_reference_cascade_meet_the_independent_damped_definition(seed):
+    """Damping (docs/cascade.md): a level with equality rows minimises ‖w‖² + μ‖Δẏ‖², a level
+    without stops at the point of its optimal face closest to where it started. The kernel,
+    the numpy reference and an independent quadprog cascade of that definition must agree
+    (the numpy path once stopped anywhere on an undamped face: 2.6e-3 off)."""
+    levels = uvms_like_stack(seed)
+    a = fast(damping=1e-3).solve(levels)
+    b = hqp.CascadeQP("quadprog", damping=1e-3).solve(levels)
+    assert a.extras["kernel"] == "numba"
+    assert max(level_errors(a.residuals, b.residuals)) <= KERNEL_TOL, seed
+    x = references_damped.damped_cascade([R.as_bounds(level) for level in levels], 1e-3)
+    want = R.level_residuals([R.as_bounds(level) for level in levels], x)
+    assert max(level_errors(a.residuals, want)) <= DAMPED_REFERENCE_TOL, seed
+    assert max(level_errors(b.residuals, want)) <= DAMPED_REFERENCE_TOL, seed
 
 
 def test_an_uncertified_level_falls_back_to_the_reference(monkeypatch):
@@ -143,6 +152,12 @@ def test_an_uncertified_level_falls_back_to_the_reference(monkeypatch):
     ref = hqp.CascadeQP("quadprog").solve(levels)
     assert sol.extras["kernel"] == "fallback"
     assert sol.qp_calls > 0
+    # the Solution says which level the kernel could not certify, and why (issue 8, item 1)
+    level = sol.status.index("qp") if "qp" in sol.status else None
+    assert sol.fallbacks, sol.fallbacks
+    first = min(sol.fallbacks)
+    assert "numba kernel" in sol.fallbacks[first] and "not certified" in sol.fallbacks[first]
+    assert level is None or first <= level
     np.testing.assert_allclose(sol.x, ref.x)
 
 
