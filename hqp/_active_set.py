@@ -53,10 +53,16 @@ def _rows_times(J, rows, Z):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _restrict(J, rows, Z, rank_tol):  # pragma: no cover - compiled
-    """``Z`` times an orthonormal basis of the nullspace of ``J[rows] Z``."""
+    """``Z`` times an orthonormal basis of the nullspace of ``J[rows] Z`` (rank decided on
+    unit rows: scale never enters a rank decision)."""
     if rows.size == 0 or Z.shape[1] == 0:
         return Z
-    Q, _, _, k = pivoted_qr(_rows_times(J, rows, Z).T.copy(), rank_tol)
+    JZ = _rows_times(J, rows, Z)
+    for a in range(rows.size):
+        nrm = np.sqrt(np.sum(J[rows[a]] ** 2))
+        if nrm > 0.0:
+            JZ[a] /= nrm
+    Q, _, _, k = pivoted_qr(JZ.T.copy(), rank_tol)
     return Z @ np.ascontiguousarray(Q[:, k:])
 
 
@@ -97,7 +103,7 @@ def _eq_lstsq(B, rhs, E, e, mu, rank_tol):  # pragma: no cover - compiled
         k = 0
         zp = np.zeros(r)
         N = np.eye(r)
-    u, _, _ = min_norm_lstsq(B @ N, rhs - B @ zp, mu, rank_tol)
+    u, _, _ = min_norm_lstsq(B @ N, rhs - B @ zp, mu, rank_tol, np.ones(B.shape[0]))
     z = zp + N @ u
     res = B @ z - rhs
     g = B.T @ res + mu * z

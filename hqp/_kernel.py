@@ -305,7 +305,11 @@ def solve(
             rhs = np.empty(m_eq)
             for t in range(m_eq):
                 rhs[t] = lo[rows[t]] - _row_dot(J, rows[t], x)
-            u, Q, kq = min_norm_lstsq(_rows_times(J, rows, Z), rhs, mu_k, rank_tol)
+            norms = np.empty(m_eq)
+            for t in range(m_eq):
+                nrm = np.sqrt(np.sum(J[rows[t]] ** 2))
+                norms[t] = nrm if nrm > 0.0 else 1.0  # a zero row: nothing to decide
+            u, Q, kq = min_norm_lstsq(_rows_times(J, rows, Z), rhs, mu_k, rank_tol, norms)
             cand = x + Z @ u
             Zc = Z @ np.ascontiguousarray(Q[:, kq:])
         feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)

@@ -133,31 +133,48 @@ def full_rank_lstsq(L, b):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def min_norm_lstsq(M, b, mu, rank_tol):  # pragma: no cover - compiled
+def min_norm_lstsq(M, b, mu, rank_tol, norms):  # pragma: no cover - compiled
     """Minimum-norm ``argmin ‖M u − b‖² + μ‖u‖²`` on the numerical row space of ``M``.
 
-    With ``Mᵀ Π = Q R`` (rank ``k``) the row space is ``span(Q₁)``, ``u = Q₁ y`` and
-    ``Πᵀ M Q₁ = Rᵀ`` has full column rank, so ``y`` solves the (augmented, if ``μ > 0``) full-rank
-    least squares ``[Rᵀ; √μ I] y ≈ [Πᵀ b; 0]`` — Tikhonov ``σ/(σ² + μ)`` on every kept
-    singular value, exactly the reference's closed form. Returns ``(u, Q, k)``: ``Q[:, k:]`` is
-    an orthonormal basis of the nullspace of ``M``.
+    The rank is decided on the rows divided by ``norms`` (the norms of the rows ``M`` was
+    projected from: scale never enters a rank decision, docs/numerics.md §1). With
+    ``(M/norms)ᵀ Π = Q R`` (rank ``k``) the row space is ``span(Q₁)`` and ``u = Q₁ y``:
+
+    * independent rows (``k`` = rows) and ``μ = 0``: ``Rᵀ y = Πᵀ(b/norms)``, the exact solve,
+      whatever the rows' weights (as the reference's closed form);
+    * otherwise the weighted (augmented, if ``μ > 0``) full-rank least squares
+      ``[diag(norms) Rᵀ; √μ I] y ≈ [Πᵀ b; 0]`` — Tikhonov ``σ/(σ² + μ)`` on every kept singular
+      value of the rows with their own norms.
+
+    Returns ``(u, Q, k)``: ``Q[:, k:]`` is an orthonormal basis of the nullspace of ``M``.
     """
     m, q = M.shape
-    Q, R, perm, k = pivoted_qr(M.T.copy(), rank_tol)
+    Mu = M.copy()
+    for i in range(m):
+        for j in range(q):
+            Mu[i, j] = M[i, j] / norms[i]
+    Q, R, perm, k = pivoted_qr(Mu.T.copy(), rank_tol)
     u = np.zeros(q)
     if k == 0:
         return u, Q, k
-    extra = k if mu > 0.0 else 0
-    L = np.zeros((m + extra, k))
-    rhs = np.zeros(m + extra)
-    for i in range(m):
-        for j in range(k):
-            L[i, j] = R[j, i]
-        rhs[i] = b[perm[i]]
-    sq = np.sqrt(mu)
-    for j in range(extra):
-        L[m + j, j] = sq
-    y = full_rank_lstsq(L, rhs)
+    if mu == 0.0 and k == m:
+        bp = np.empty(m)
+        for i in range(m):
+            bp[i] = b[perm[i]] / norms[perm[i]]
+        y = forward_substitution_transposed(R, bp, k)
+    else:
+        extra = k if mu > 0.0 else 0
+        L = np.zeros((m + extra, k))
+        rhs = np.zeros(m + extra)
+        for i in range(m):
+            w = norms[perm[i]]
+            for j in range(k):
+                L[i, j] = w * R[j, i]
+            rhs[i] = b[perm[i]]
+        sq = np.sqrt(mu)
+        for j in range(extra):
+            L[m + j, j] = sq
+        y = full_rank_lstsq(L, rhs)
     for i in range(q):
         s = 0.0
         for j in range(k):

@@ -236,6 +236,8 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
         if no_gain(p, v, target, num):
             wrong = _wrong_sign_row(p, v, W, side, num)
             if wrong is None:
+                wrong = _profitable_release(p, v, W, side, num)
+            if wrong is None:
                 break
             del side[wrong]
             continue
@@ -269,22 +271,50 @@ def significant_gain(p: LsiProblem, v, better, num) -> bool:
     return gain > num.stationarity_tol * p.objective(v) + num.feasibility_tol**2 * size
 
 
-def _wrong_sign_row(p: LsiProblem, v, W, side, num) -> int | None:
-    """Smallest working row whose multiplier has the wrong sign, or None (the test in
-    Jacobi-scaled variables, as :func:`certify`)."""
+def _wrong_sign_row(p: LsiProblem, v, W, side, num, tol: float | None = None) -> int | None:
+    """Smallest working row whose multiplier has the wrong sign beyond ``tol`` (default: the
+    stationarity tolerance of :func:`certify`, in Jacobi-scaled variables), or None."""
+    rows = _wrong_sign_rows(p, v, W, side, num, tol)
+    return rows[0] if rows else None
+
+
+def _wrong_sign_rows(p: LsiProblem, v, W, side, num, tol: float | None) -> list[int]:
     if W.size == 0:
-        return None
+        return []
     d = _jacobi(p)
     B = p.M[W].T / d[:, None]
     norms = np.maximum(np.linalg.norm(B, axis=0), 1e-300)
     lam = np.linalg.lstsq(B / norms, p.gradient(v) / d, rcond=None)[0]  # ∇ = Σ λ_i m_i
-    tol = _stationarity_tol(p, v, num, d)
+    if tol is None:
+        tol = _stationarity_tol(p, v, num, d)
+    out = []
     for i, l_i in zip(W, lam, strict=True):
         if p.lo[i] == p.up[i]:
             continue  # an equality row: any sign
         held_low = side[i] == p.lo[i]
         if (held_low and l_i < -tol) or (not held_low and l_i > tol):
-            return int(i)
+            out.append(int(i))
+    return out
+
+
+def _profitable_release(p: LsiProblem, v, W, side, num) -> int | None:
+    """A working row whose multiplier has the wrong sign *within* the stationarity tolerance,
+    and whose release lowers the objective by more than round-off (:func:`no_gain`), or None.
+
+    The multiplier test is normwise: when the objective weighs a slack 1e-8 of another, a wrong
+    sign of the light one's multiplier hides in the heavy one's round-off, and the level stops
+    1 % above its optimum (fuzz class ``scaled``). The objective itself is the exact judge: the
+    row is released only when the working-set minimiser without it leaves the row's bound
+    inward and is significantly better.
+    """
+    for i in _wrong_sign_rows(p, v, W, side, num, 0.0):
+        rest = W[W != i]
+        target = _solve_on(p, rest, np.array([side[j] for j in rest]), v, num)
+        inward = p.M[i] @ (target - v)
+        if (inward > 0) != (side[i] == p.lo[i]):
+            continue
+        if not no_gain(p, v, target, num):
+            return i
     return None
 
 

@@ -125,6 +125,11 @@ def solve_dense_qp(P, q, M, lower, upper, backend: str, settings: dict, level: i
     return x
 
 
+#: Backends whose answer varies in its last bits between identical calls (ProxQP: up to ~5e-11
+#: on the same inputs, in one process). The cascade uses their answers as certified optima but
+#: never as a start of its own active set (hqp/level_qp.py), so that ẏ stays bit-identical.
+NONDETERMINISTIC_BACKENDS = frozenset({"proxqp"})
+
 #: Active-set backends: an answer they do not flag as found is not a useful guess.
 EXACT_BACKENDS = frozenset({"quadprog", "daqp", "qpoases"})
 

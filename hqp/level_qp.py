@@ -27,7 +27,12 @@ import numpy as np
 
 from . import active_set
 from .active_set import LsiProblem
-from .backends import PREFERRED_BACKENDS, available_backends, solve_dense_qp
+from .backends import (
+    NONDETERMINISTIC_BACKENDS,
+    PREFERRED_BACKENDS,
+    available_backends,
+    solve_dense_qp,
+)
 from .errors import BackendError
 from .numerics import CascadeNumerics
 
@@ -83,22 +88,29 @@ def solve_level_qp(p: LsiProblem, v0: np.ndarray, solver, level: int) -> LevelAn
         if ok:
             # The KKT test is normwise: blind to a row 1e-8 lighter than its neighbours. The
             # active-set method, warm-started here, judges by the objective itself: it stops
-            # at once at a true optimum and otherwise moves to one.
-            better, ok_better = active_set.solve(p, v, num)
+            # at once at a true optimum and otherwise moves to one. A backend whose answer
+            # varies between identical calls does not seed it: the start is then the level's
+            # own feasible point, so the answer is the same bits every time.
+            start = v0 if solver.backend in NONDETERMINISTIC_BACKENDS else v
+            better, ok_better = active_set.solve(p, start, num)
+            if start is v0 and not (ok_better and p.objective(better) <= p.objective(v)):
+                better, ok_better = active_set.solve(p, v, num)
             if not ok_better:
-                return LevelAnswer(v, True, calls)
+                return LevelAnswer(_canonical(p, v, num), True, calls)
             if active_set.significant_gain(p, v, better, num):
                 reason = f"{solver.backend} answer not optimal; improved by hqp active set"
-                return LevelAnswer(better, True, calls, reason)
-            return LevelAnswer(better, True, calls)  # the same optimum, to round-off
-        keep(v)
+                return LevelAnswer(_canonical(p, better, num), True, calls, reason)
+            return LevelAnswer(_canonical(p, better, num), True, calls)  # same optimum
+        if solver.backend not in NONDETERMINISTIC_BACKENDS:  # not a start: see above
+            keep(v)
         reasons.append(f"{solver.backend} answer not certified optimal")
     except BackendError as exc:
         calls += 1
         reasons.append(f"{solver.backend} failed ({_short(exc)})")
     v, ok = active_set.solve(p, best, num)
     if ok:
-        return LevelAnswer(v, True, calls, "; ".join([*reasons, "solved by hqp active set"]))
+        reason = "; ".join([*reasons, "solved by hqp active set"])
+        return LevelAnswer(_canonical(p, v, num), True, calls, reason)
     keep(v)
     reasons.append("hqp active set not certified")
     for other in _other_backends(solver.backend):
@@ -109,10 +121,22 @@ def solve_level_qp(p: LsiProblem, v0: np.ndarray, solver, level: int) -> LevelAn
             continue
         calls += n_calls
         if ok:
-            return LevelAnswer(v, True, calls, "; ".join([*reasons, f"solved by {other}"]))
+            reason = "; ".join([*reasons, f"solved by {other}"])
+            return LevelAnswer(_canonical(p, v, num), True, calls, reason)
         keep(v)
     reasons.append("no certified answer: best feasible point kept")
     return LevelAnswer(best, False, calls, "; ".join(reasons))
+
+
+def _canonical(p: LsiProblem, v: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+    """The certified optimum ``v`` solved again on the active set it reveals.
+
+    The active-set method's last point depends on its path, hence on the last bits of the
+    backend's answer (ProxQP's vary between identical calls); solved from the active set alone,
+    the answer is the same bits every time (item 5 of issue #8: determinism).
+    """
+    exact, ok = active_set.polish(p, v, num)
+    return exact if ok else v
 
 
 def _other_backends(current: str) -> list[str]:

@@ -126,6 +126,8 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
                 and ((work[i] == qp.lo[i] and li < -scale) or (work[i] == qp.hi[i] and li > scale))
             ]
             if not bad:
+                bad = _profitable_release(qp, v, work, lam, W)
+            if not bad:
                 return v
             del work[bad[0]]
             continue
@@ -143,6 +145,37 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
         if block is not None:
             work[block] = qp.hi[block] if Kp[block] > 0 else qp.lo[block]
     return v
+
+
+def _profitable_release(qp: _QP, v, work, lam, W) -> list[int]:
+    """Rows whose multiplier has the wrong sign by less than the tolerance, yet whose release
+    lowers the objective by more than round-off (the first one, as a list).
+
+    A multiplier test is normwise: a slack weighted 1e-8 of another hides a wrong sign in the
+    heavy slack's round-off. The objective decides: release the row if the minimiser on the
+    working set without it leaves the bound inward and is strictly better.
+    """
+    n = v.size
+    f_scale = float(np.linalg.norm(qp.F)) + 1e-300
+    size = (np.linalg.norm(qp.F) * np.linalg.norm(v) + np.linalg.norm(qp.h)) ** 2
+    for i, li in zip(W, lam, strict=True):
+        if qp.lo[i] == qp.hi[i]:
+            continue
+        held_low = work[i] == qp.lo[i]
+        if (held_low and li >= 0) or (not held_low and li <= 0):
+            continue
+        rest = [j for j in W if j != i]
+        KW = qp.K[rest]
+        beta = np.array([work[j] for j in rest])
+        vp = v + (np.linalg.lstsq(KW, beta - KW @ v, rcond=None)[0] if rest else 0.0)
+        N = _null(KW, n)
+        target = vp + N @ _lsq(qp.F @ N, qp.h - qp.F @ vp, f_scale)
+        inward = qp.K[i] @ (target - v)
+        if (inward > 0) != held_low:
+            continue
+        if qp.obj(v) - qp.obj(target) > 1e-13 * qp.obj(v) + 1e-26 * size:
+            return [i]
+    return []
 
 
 def _col_scale(F):
