@@ -13,7 +13,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._linalg import back_substitution, forward_substitution_transposed, min_norm_lstsq, pivoted_qr
+from ._linalg import (
+    back_substitution,
+    dropped_directions,
+    forward_substitution_transposed,
+    min_norm_lstsq,
+    pivoted_qr,
+)
 
 #: A working-set step shorter than this (relative to ``1 + ‖z‖∞ + ‖w‖∞``) counts as none: the
 #: point is stationary on its working set and the multipliers decide (round-off in the
@@ -52,18 +58,22 @@ def _rows_times(J, rows, Z):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _restrict(J, rows, Z, rank_tol):  # pragma: no cover - compiled
-    """``Z`` times an orthonormal basis of the nullspace of ``J[rows] Z`` (rank decided on
-    unit rows: scale never enters a rank decision)."""
+def _restrict(J, rows, Z, rank_tol, roundoff_tol):  # pragma: no cover - compiled
+    """``(Z N, dropped)``: ``N`` an orthonormal basis of the nullspace of ``J[rows] Z`` (rank
+    decided on unit rows: scale never enters a rank decision) and the number of directions
+    dropped below ``rank_tol`` (:func:`hqp._linalg.dropped_directions`)."""
     if rows.size == 0 or Z.shape[1] == 0:
-        return Z
+        return Z, 0
     JZ = _rows_times(J, rows, Z)
     for a in range(rows.size):
         nrm = np.sqrt(np.sum(J[rows[a]] ** 2))
         if nrm > 0.0:
             JZ[a] /= nrm
     Q, _, _, k = pivoted_qr(JZ.T.copy(), rank_tol)
-    return Z @ np.ascontiguousarray(Q[:, k:])
+    dropped = 0
+    if k < min(rows.size, Z.shape[1]):
+        dropped = dropped_directions(JZ, rank_tol, roundoff_tol)
+    return Z @ np.ascontiguousarray(Q[:, k:]), dropped
 
 
 @njit(cache=True)

@@ -38,7 +38,7 @@ from ._active_set import (
     _rows_times,
     _tol,
 )
-from ._linalg import min_norm_lstsq
+from ._linalg import dropped_directions, min_norm_lstsq
 
 OK = 0
 #: A level's active set was not certified: ``status`` of that level is set to 0 (every level
@@ -52,12 +52,12 @@ CLOSED_FORM, ACTIVE_SET, LOCKED = 1, 2, 3
 
 @njit(cache=True)
 def _lock(
-    J, lo, up, kind, a, b, x, Z, closed_form, active_tol, rank_tol, gidx, ng, glo, gup
+    J, lo, up, kind, a, b, x, Z, closed_form, active_tol, tols, gidx, ng, glo, gup
 ):  # pragma: no cover - compiled
     """Lock level rows ``a:b`` at ``x``: pinned rows into ``Z``, the others as inequalities.
 
     Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them)
-    and, after an active-set solve, rows with ``|w| > active_tol``. Returns ``(Z, ng)``.
+    and, after an active-set solve, rows with ``|w| > active_tol``. Returns ``(Z, ng, dropped)``.
     """
     pinned = np.empty(b - a, dtype=np.int64)
     npin = 0
@@ -74,7 +74,8 @@ def _lock(
             glo[i] = min(lo[i], v)
             gup[i] = max(up[i], v)
             ng += 1
-    return _restrict(J, pinned[:npin], Z, rank_tol), ng
+    Z, dropped = _restrict(J, pinned[:npin], Z, tols[0], tols[3])
+    return Z, ng, dropped
 
 
 @njit(cache=True)
@@ -263,14 +264,15 @@ def row_kinds(lo, up, eq):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def solve(
-    J, lo, up, eq, ptr, mu, tols, active_tol, max_iter, side, gside, warm, x, w, status
+    J, lo, up, eq, ptr, mu, tols, active_tol, max_iter, side, gside, warm, x, w, status, dropped
 ):  # pragma: no cover - compiled
     """The cascade on the stacked rows; writes ``x``, the slacks ``w`` and ``status``; returns OK
     or FALLBACK. With ``warm``, ``status`` holds the previous solve's statuses on entry: a level
     that needed the active set then tries its kept working set before the closed form.
 
     ``eq[i]`` is 1 for an equality row (:func:`row_kinds` derives the kinds).
-    ``tols = (rank_tol, feasibility_tol, dual_tol)``; ``side`` (rows) and ``gside``
+    ``tols = (rank_tol, feasibility_tol, dual_tol, roundoff_tol)``; ``dropped`` (levels)
+    receives the directions each level dropped below ``rank_tol``; ``side`` (rows) and ``gside``
     (levels + 1 × rows) hold the active-set guesses, read when ``warm`` and always rewritten.
     """
     rank_tol, feas_tol = tols[0], tols[1]
@@ -278,6 +280,7 @@ def solve(
     L = ptr.size - 1
     kind = row_kinds(lo, up, eq)
     x[:] = 0.0
+    dropped[:] = 0
     Z = np.eye(n)
     gidx = np.empty(M, dtype=np.int64)
     glo = np.zeros(M)
@@ -300,6 +303,7 @@ def solve(
         # solve reaches, or the damped levels below it (μ‖Δẏ‖² from that point) would differ.
         cand = x.copy()
         Zc = Z
+        closed_dropped = 0
         if m_eq > 0:
             rows = eq[:m_eq]
             rhs = np.empty(m_eq)
@@ -309,7 +313,12 @@ def solve(
             for t in range(m_eq):
                 nrm = np.sqrt(np.sum(J[rows[t]] ** 2))
                 norms[t] = nrm if nrm > 0.0 else 1.0  # a zero row: nothing to decide
-            u, Q, kq = min_norm_lstsq(_rows_times(J, rows, Z), rhs, mu_k, rank_tol, norms)
+            JZ = _rows_times(J, rows, Z)
+            u, Q, kq = min_norm_lstsq(JZ, rhs, mu_k, rank_tol, norms)
+            if kq < min(m_eq, Z.shape[1]):  # counted only if the closed form is kept
+                for t in range(m_eq):
+                    JZ[t] /= norms[t]
+                closed_dropped = dropped_directions(JZ, rank_tol, tols[3])
             cand = x + Z @ u
             Zc = Z @ np.ascontiguousarray(Q[:, kq:])
         feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)
@@ -323,9 +332,10 @@ def solve(
             for i in range(a, b):
                 side[i] = 0
             gside[k, :] = 0
-            Z, ng = _lock(
-                J, lo, up, kind, a, b, x, Zc, True, active_tol, rank_tol, gidx, ng, glo, gup
+            Z, ng, more = _lock(
+                J, lo, up, kind, a, b, x, Zc, True, active_tol, tols, gidx, ng, glo, gup
             )
+            dropped[k] = closed_dropped + more
             status[k] = CLOSED_FORM
             continue
         ok, y = _solve_level(
@@ -354,7 +364,9 @@ def solve(
             status[k] = 0  # the level the caller reports as needing the fallback
             return FALLBACK
         x[:] = y
-        Z, ng = _lock(J, lo, up, kind, a, b, x, Z, False, active_tol, rank_tol, gidx, ng, glo, gup)
+        Z, ng, dropped[k] = _lock(
+            J, lo, up, kind, a, b, x, Z, False, active_tol, tols, gidx, ng, glo, gup
+        )
         status[k] = ACTIVE_SET
     if Z.shape[1] > 0:
         cand = x - Z @ (Z.T @ x)

@@ -87,6 +87,22 @@ def pivoted_qr(M, rank_tol):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def dropped_directions(M, rank_tol, roundoff_tol):  # pragma: no cover - compiled
+    """Singular values of ``M`` in ``(roundoff_tol, rank_tol] · max(1, σ_max)``: directions a
+    rank decision treats as zero that are not plain round-off (``Solution.dropped``, as the
+    reference's ``_rank``). Called only when a factorization came out rank-deficient."""
+    if M.shape[0] == 0 or M.shape[1] == 0:
+        return 0
+    s = np.linalg.svd(np.ascontiguousarray(M))[1]  # numba: no compute_uv
+    ref = max(1.0, s[0])
+    count = 0
+    for v in s:
+        if roundoff_tol * ref < v <= rank_tol * ref:
+            count += 1
+    return count
+
+
+@njit(cache=True)
 def full_rank_lstsq(L, b):  # pragma: no cover - compiled
     """``argmin ‖L y − b‖`` for ``L`` (m × k, m ≥ k) of full column rank (Householder QR)."""
     m, k = L.shape

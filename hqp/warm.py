@@ -80,7 +80,7 @@ class KernelCascade:
         self._bounds: dict[tuple, list[int]] = {}
         self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
         s = solver
-        self._tols = np.array([s.rank_tol, s.feasibility_tol, DUAL_TOL])
+        self._tols = np.array([s.rank_tol, s.feasibility_tol, DUAL_TOL, s.numerics.roundoff_tol])
         self._active_tol = float(s.active_tol)
         self._damping = float(s.damping)
 
@@ -100,6 +100,7 @@ class KernelCascade:
         up = np.concatenate([t.upper for t in tasks])
         x = np.empty(n)
         w = np.empty(lo.size)
+        dropped = np.zeros(len(levels), dtype=np.int64)
         try:
             code = self._kernel.solve(
                 J,
@@ -117,6 +118,7 @@ class KernelCascade:
                 x,
                 w,
                 status,
+                dropped,
             )
         except Exception as exc:  # never let the fast path fail where the reference would not
             code, error = -1, exc
@@ -134,6 +136,7 @@ class KernelCascade:
             backend=self.reference.backend,
             solve_time=time.perf_counter() - start,
             qp_calls=0,
+            dropped={k: int(d) for k, d in enumerate(dropped) if d},
             extras={"kernel": "numba", "warm": warm},
         )
 
@@ -154,7 +157,8 @@ class KernelCascade:
         """``(level index as in Solution.fallbacks, why)`` of a kernel solve that failed."""
         if error is not None:
             status[:] = 0
-            return 0, f"numba kernel raised {type(error).__name__}: {error}"
+            first = str(error).strip().splitlines()[0][:120] if str(error).strip() else ""
+            return 0, f"numba kernel raised {type(error).__name__} ({first})"
         if code == self._kernel.NOT_FINITE:
             status[:] = 0
             return int(status.size), "numba kernel answer not finite"

@@ -48,8 +48,11 @@ def _solve_all(levels):
         return {b: hqp.CascadeQP(b).solve(tasks) for b in BACKENDS}
 
 
-#: Classes where the fuzz benchmark still measures rare wrong levels (docs/numerics.md, §6):
-#: their examples run and are reported, but a failure does not fail CI.
+#: Classes where the fuzz benchmark still measures rare wrong levels (docs/numerics.md, §6:
+#: about 1 case in 100 of these classes, where hqp meets the higher levels to ~1e-13 instead of
+#: the reference's ~1e-20 — both within the criterion — and the first level judged wrong is
+#: *lower* than the reference's). Their examples run and are reported (all pass on the fixed
+#: seeds today), but a failure on fresh seeds does not fail CI.
 KNOWN_RARE_FAILURES = {"scaled", "near-singular"}
 
 
@@ -59,7 +62,7 @@ KNOWN_RARE_FAILURES = {"scaled", "near-singular"}
         pytest.param(
             n,
             marks=pytest.mark.xfail(
-                strict=False, reason="rare wrong levels measured, docs/numerics.md §6"
+                strict=False, reason="rare conditioning-limited levels, docs/numerics.md §6"
             ),
         )
         if n in KNOWN_RARE_FAILURES
@@ -143,3 +146,17 @@ def test_the_exactness_criterion_flags_a_solution_1e4_off():
     x = ref.x + 1e-4
     off = [float(np.sum((A @ x - np.clip(A @ x, lo, hi)) ** 2)) for A, lo, hi in bounds]
     assert F.first_wrong_level(off, ref.residuals) is not None
+
+
+def test_the_fuzz_benchmark_outside_a_checkout_stops_with_a_clear_message(monkeypatch, tmp_path):
+    """An installed package has no tests/: the fuzz benchmark says so instead of an ImportError
+    (and finds the reference again through HQP_FUZZ_TESTS)."""
+    from hqp.bench import fuzz
+
+    monkeypatch.setattr(fuzz, "TESTS", tmp_path / "tests")
+    monkeypatch.delenv("HQP_FUZZ_TESTS", raising=False)
+    with pytest.raises(fuzz.NoCheckout, match="checkout"):
+        fuzz.tests_dir()
+    here = os.path.dirname(os.path.abspath(__file__))
+    monkeypatch.setenv("HQP_FUZZ_TESTS", here)
+    assert str(fuzz.tests_dir()) == here

@@ -171,3 +171,45 @@ def test_fast_path_keeps_the_public_errors_and_the_solution_interface():
     np.testing.assert_allclose(sol.x, [0.2, 0.8], atol=1e-12)
     assert sol.status == ["closed-form", "active-set"] or sol.status[0] == "closed-form"
     assert len(sol.slacks) == 2 and sol.backend == "quadprog"
+
+
+def _nearly_dependent_stack():
+    """Level 2's second row is level 1's row plus 1e-11 of another direction: a singular value
+    of 1e-11 after projection, below RANK_TOL (1e-9), above round-off (1e-13)."""
+    a, b = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    return [
+        [hqp.Equality(a[None], [1.0])],
+        [hqp.Equality(np.vstack([np.array([0.0, 0.0, 1.0]), a + 1e-11 * b]), [0.5, 2.0])],
+        [hqp.Inequality(b[None], lower=[0.3])],
+    ]
+
+
+def test_the_fast_path_reports_levels_that_dropped_directions_as_the_reference_does():
+    """Issue 8 item 7 on the kernel path: the direction is dropped (not pursued to ẏ ~ 1e11)
+    and Solution.dropped says which level; a variant without the tiny component drops nothing."""
+    levels = _nearly_dependent_stack()
+    a, b = fast().solve(levels), hqp.CascadeQP("quadprog").solve(levels)
+    assert a.extras["kernel"] == "numba"
+    assert a.dropped == b.dropped == {1: 1}
+    assert np.abs(a.x).max() < 10
+    exact = [levels[0], [hqp.Equality([[0.0, 0.0, 1.0]], [0.5])], levels[2]]
+    assert fast().solve(exact).dropped == {} == hqp.CascadeQP("quadprog").solve(exact).dropped
+
+
+def test_the_fast_path_is_deterministic_and_leaves_its_inputs_untouched():
+    """Issue 8 item 5 on the kernel path: cold solves of the same input are bit-identical, so are
+    warm ones (each reuses the same kept working set); a warm solve reaches the cold optimum by
+    another path, equal to round-off only (docs/numerics.md §5). Inputs are never modified."""
+    levels = uvms_like_stack(4)
+    before = [(t.J.copy(), t.lower.copy(), t.upper.copy()) for level in levels for t in level]
+    cold = [fast(damping=1e-3, warm_start=False).solve(levels).x for _ in range(2)]
+    solver = fast(damping=1e-3)
+    warm = [solver.solve(levels).x for _ in range(3)][1:]  # the first solve of a solver is cold
+    assert np.array_equal(cold[0], cold[1])
+    assert np.array_equal(warm[0], warm[1])
+    np.testing.assert_allclose(warm[0], cold[0], rtol=0, atol=1e-12 * np.abs(cold[0]).max())
+    after = [(t.J, t.lower, t.upper) for level in levels for t in level]
+    assert all(
+        all(np.array_equal(u, v) for u, v in zip(p, q, strict=True))
+        for p, q in zip(before, after, strict=True)
+    )
