@@ -30,6 +30,9 @@ FEAS_RTOL = 1e-11  #: violation of a unit row accepted, relative to ‖x‖ (+ 1
 STAT_RTOL = 1e-8  #: KKT stationarity residual accepted, relative to the gradient's terms
 ACTIVE_RTOL = 1e-9  #: a row this close (relative) to a bound counts as active
 MAX_ITER_PER_ROW = 30
+#: The final minimum-norm level may change a level optimum by at most this fraction of the
+#: exactness criterion's tolerance (``1e-8 |r| + 1e-10``) for the case to count as certified.
+DRIFT_RESOLUTION = 1e-2
 
 
 @dataclass
@@ -123,6 +126,8 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
                 and ((work[i] == qp.lo[i] and li < -scale) or (work[i] == qp.hi[i] and li > scale))
             ]
             if not bad:
+                bad = _profitable_release(qp, v, work, lam, W)
+            if not bad:
                 return v
             del work[bad[0]]
             continue
@@ -140,6 +145,37 @@ def _active_set(qp: _QP, v: np.ndarray) -> np.ndarray:
         if block is not None:
             work[block] = qp.hi[block] if Kp[block] > 0 else qp.lo[block]
     return v
+
+
+def _profitable_release(qp: _QP, v, work, lam, W) -> list[int]:
+    """Rows whose multiplier has the wrong sign by less than the tolerance, yet whose release
+    lowers the objective by more than round-off (the first one, as a list).
+
+    A multiplier test is normwise: a slack weighted 1e-8 of another hides a wrong sign in the
+    heavy slack's round-off. The objective decides: release the row if the minimiser on the
+    working set without it leaves the bound inward and is strictly better.
+    """
+    n = v.size
+    f_scale = float(np.linalg.norm(qp.F)) + 1e-300
+    size = (np.linalg.norm(qp.F) * np.linalg.norm(v) + np.linalg.norm(qp.h)) ** 2
+    for i, li in zip(W, lam, strict=True):
+        if qp.lo[i] == qp.hi[i]:
+            continue
+        held_low = work[i] == qp.lo[i]
+        if (held_low and li >= 0) or (not held_low and li <= 0):
+            continue
+        rest = [j for j in W if j != i]
+        KW = qp.K[rest]
+        beta = np.array([work[j] for j in rest])
+        vp = v + (np.linalg.lstsq(KW, beta - KW @ v, rcond=None)[0] if rest else 0.0)
+        N = _null(KW, n)
+        target = vp + N @ _lsq(qp.F @ N, qp.h - qp.F @ vp, f_scale)
+        inward = qp.K[i] @ (target - v)
+        if (inward > 0) != held_low:
+            continue
+        if qp.obj(v) - qp.obj(target) > 1e-13 * qp.obj(v) + 1e-26 * size:
+            return [i]
+    return []
 
 
 def _col_scale(F):
@@ -236,8 +272,12 @@ def solve(levels) -> LexRef:
     x = _active_set(qp, x)
     worst = max(worst, level_certificate(qp, x))
     final = [float(np.sum((A @ x - np.clip(A @ x, lo, hi)) ** 2)) for A, lo, hi in levels]
-    # the final level may only move x within the locks: the level optima must not change
+    # The final level may only move x within the locks: the level optima must not change. The
+    # change is judged at a resolution DRIFT_RESOLUTION finer than the exactness criterion
+    # (1e-8 relative, 1e-10 absolute): a level optimum of 1e-20 may move by round-off 1e-16.
     drift = max(
-        (abs(a - b) / (1e-10 + abs(b)) for a, b in zip(final, residuals, strict=True)), default=0.0
+        (abs(a - b) / (1e-8 * abs(b) + 1e-10) for a, b in zip(final, residuals, strict=True)),
+        default=0.0,
     )
-    return LexRef(x, final, certified=worst <= 1.0 and drift <= 1e-6, worst_certificate=worst)
+    certified = worst <= 1.0 and drift <= DRIFT_RESOLUTION
+    return LexRef(x, final, certified=certified, worst_certificate=worst)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import references as R
+import references_damped
 from hqp.bench.stack_speed import uvms_like_stack
 from test_cascade import equality_levels, row_task_levels
 
@@ -118,19 +119,27 @@ def _drift(task, s, rng):
     return hqp.Inequality(J, task.lower, task.upper)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open: the reworked numpy reference's damped level QP (issue 8) differs from the kernel"
-    " and from the previous reference by up to 2.6e-3 relative on 7 of these 10 stacks, while"
-    " the kernel and the previous reference agree to 2e-8; undamped, all agree (tests above)",
-)
-def test_kernel_matches_the_reference_cascade_on_uvms_like_stacks_with_damping():
-    for seed in range(10):
-        levels = uvms_like_stack(seed)
-        a = fast(damping=1e-3).solve(levels)
-        b = hqp.CascadeQP("quadprog", damping=1e-3).solve(levels)
-        assert a.extras["kernel"] == "numba"
-        assert max(level_errors(a.residuals, b.residuals)) <= 1e-7, seed
+#: Agreement with the independent damped reference (tests/references_damped.py): its locked
+#: inequalities are widened by up to 1e-9 (quadprog at degenerate vertices), which moves its
+#: level optima by ~1e-9 relative (measured ≤ 6e-9 on these stacks).
+DAMPED_REFERENCE_TOL = 1e-7
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_kernel_and_reference_cascade_meet_the_independent_damped_definition(seed):
+    """Damping (docs/cascade.md): a level with equality rows minimises ‖w‖² + μ‖Δẏ‖², a level
+    without stops at the point of its optimal face closest to where it started. The kernel,
+    the numpy reference and an independent quadprog cascade of that definition must agree
+    (the numpy path once stopped anywhere on an undamped face: 2.6e-3 off)."""
+    levels = uvms_like_stack(seed)
+    a = fast(damping=1e-3).solve(levels)
+    b = hqp.CascadeQP("quadprog", damping=1e-3).solve(levels)
+    assert a.extras["kernel"] == "numba"
+    assert max(level_errors(a.residuals, b.residuals)) <= KERNEL_TOL, seed
+    x = references_damped.damped_cascade([R.as_bounds(level) for level in levels], 1e-3)
+    want = R.level_residuals([R.as_bounds(level) for level in levels], x)
+    assert max(level_errors(a.residuals, want)) <= DAMPED_REFERENCE_TOL, seed
+    assert max(level_errors(b.residuals, want)) <= DAMPED_REFERENCE_TOL, seed
 
 
 def test_an_uncertified_level_falls_back_to_the_reference(monkeypatch):
@@ -143,6 +152,12 @@ def test_an_uncertified_level_falls_back_to_the_reference(monkeypatch):
     ref = hqp.CascadeQP("quadprog").solve(levels)
     assert sol.extras["kernel"] == "fallback"
     assert sol.qp_calls > 0
+    # the Solution says which level the kernel could not certify, and why (issue 8, item 1)
+    level = sol.status.index("qp") if "qp" in sol.status else None
+    assert sol.fallbacks, sol.fallbacks
+    first = min(sol.fallbacks)
+    assert "numba kernel" in sol.fallbacks[first] and "not certified" in sol.fallbacks[first]
+    assert level is None or first <= level
     np.testing.assert_allclose(sol.x, ref.x)
 
 
@@ -156,3 +171,45 @@ def test_fast_path_keeps_the_public_errors_and_the_solution_interface():
     np.testing.assert_allclose(sol.x, [0.2, 0.8], atol=1e-12)
     assert sol.status == ["closed-form", "active-set"] or sol.status[0] == "closed-form"
     assert len(sol.slacks) == 2 and sol.backend == "quadprog"
+
+
+def _nearly_dependent_stack():
+    """Level 2's second row is level 1's row plus 1e-11 of another direction: a singular value
+    of 1e-11 after projection, below RANK_TOL (1e-9), above round-off (1e-13)."""
+    a, b = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    return [
+        [hqp.Equality(a[None], [1.0])],
+        [hqp.Equality(np.vstack([np.array([0.0, 0.0, 1.0]), a + 1e-11 * b]), [0.5, 2.0])],
+        [hqp.Inequality(b[None], lower=[0.3])],
+    ]
+
+
+def test_the_fast_path_reports_levels_that_dropped_directions_as_the_reference_does():
+    """Issue 8 item 7 on the kernel path: the direction is dropped (not pursued to ẏ ~ 1e11)
+    and Solution.dropped says which level; a variant without the tiny component drops nothing."""
+    levels = _nearly_dependent_stack()
+    a, b = fast().solve(levels), hqp.CascadeQP("quadprog").solve(levels)
+    assert a.extras["kernel"] == "numba"
+    assert a.dropped == b.dropped == {1: 1}
+    assert np.abs(a.x).max() < 10
+    exact = [levels[0], [hqp.Equality([[0.0, 0.0, 1.0]], [0.5])], levels[2]]
+    assert fast().solve(exact).dropped == {} == hqp.CascadeQP("quadprog").solve(exact).dropped
+
+
+def test_the_fast_path_is_deterministic_and_leaves_its_inputs_untouched():
+    """Issue 8 item 5 on the kernel path: cold solves of the same input are bit-identical, so are
+    warm ones (each reuses the same kept working set); a warm solve reaches the cold optimum by
+    another path, equal to round-off only (docs/numerics.md §5). Inputs are never modified."""
+    levels = uvms_like_stack(4)
+    before = [(t.J.copy(), t.lower.copy(), t.upper.copy()) for level in levels for t in level]
+    cold = [fast(damping=1e-3, warm_start=False).solve(levels).x for _ in range(2)]
+    solver = fast(damping=1e-3)
+    warm = [solver.solve(levels).x for _ in range(3)][1:]  # the first solve of a solver is cold
+    assert np.array_equal(cold[0], cold[1])
+    assert np.array_equal(warm[0], warm[1])
+    np.testing.assert_allclose(warm[0], cold[0], rtol=0, atol=1e-12 * np.abs(cold[0]).max())
+    after = [(t.J, t.lower, t.upper) for level in levels for t in level]
+    assert all(
+        all(np.array_equal(u, v) for u, v in zip(p, q, strict=True))
+        for p, q in zip(before, after, strict=True)
+    )
