@@ -115,7 +115,7 @@ class ICAT:
         stacked = [hierarchy.stack(level, n) for level in levels]
         Q, rho = np.eye(n), np.zeros(n)
         for k, level in enumerate(stacked, start=1):
-            if level.J.shape[0] == 0:  # an empty level (or rows-less tasks) asks for nothing
+            if level.J.shape[0] == 0:  # an empty level asks for nothing
                 continue
             lam, thr, priority_weight = _level_params(k, level)
             a = np.concatenate([t.activation for t in level.tasks])

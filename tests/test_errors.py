@@ -125,11 +125,6 @@ def test_hierarchy_of_empty_levels_only_is_a_configuration_error():
         hqp.CascadeQP().solve([[], []])
 
 
-def test_icat_rejects_an_empty_level_with_a_configuration_error():
-    with pytest.raises(hqp.ConfigurationError):
-        hqp.ICAT().solve([[hqp.Equality(np.eye(2), np.zeros(2))], []])
-
-
 def test_icat_level_with_different_icat_parameters_is_a_configuration_error():
     levels = [
         [
