@@ -24,6 +24,8 @@ from __future__ import annotations
 import argparse
 import time
 import warnings
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -93,7 +95,7 @@ def _fast_icat():
 
 
 #: Method name → a factory of a fresh solver object.
-FACTORIES = {
+FACTORIES: dict[str, Callable[[], Any]] = {
     "cascade (numpy)": lambda: hqp.CascadeQP("quadprog"),
     "cascade (numba, warm)": lambda: hqp.CascadeQP("quadprog", kernel="numba"),
     "cascade (numba, cold)": lambda: hqp.CascadeQP("quadprog", kernel="numba", warm_start=False),
@@ -151,7 +153,7 @@ def scaling_table(repeats: int, quick: bool, stacks: int = SCALING_STACKS) -> di
     "per_level_us": {method: slope}}`` with the least-squares slope of the median over levels
     1…30 at 13 variables (the cost per extra level)."""
     names = [m for m in SCALING_METHODS if not (quick and m in REFERENCES)]
-    rows = []
+    rows: list[dict[str, Any]] = []
     for L, n in SCALING_POINTS:
         solvers = {name: FACTORIES[name]().solve for name in names}  # fresh warm-start state
         t = time_stacks(

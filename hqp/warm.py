@@ -101,6 +101,7 @@ class KernelCascade:
         x = np.empty(n)
         w = np.empty(lo.size)
         dropped = np.zeros(len(levels), dtype=np.int64)
+        error: Exception | None = None
         try:
             code = self._kernel.solve(
                 J,
@@ -122,8 +123,6 @@ class KernelCascade:
             )
         except Exception as exc:  # never let the fast path fail where the reference would not
             code, error = -1, exc
-        else:
-            error = None
         if code != self._kernel.OK:
             return self._fallback(levels, self._fallback_reason(code, status, error), start)
         self.counts["kernel"] += 1

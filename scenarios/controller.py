@@ -57,6 +57,7 @@ class StepResult:
         out = {}
         for n, (task, _) in self.evaluated.items():
             a = task.activation
+            assert a is not None  # a built Task always holds its activation
             out[n] = float(a[0]) if a.size == 1 else float(a.sum()) / a.size
         return out
 

@@ -72,6 +72,7 @@ class JointLimits(UVMSTask):
     free elsewhere — the same bands as iCAT (:func:`banded_bound` element-wise)."""
 
     defaults = {"gain": 0.5, "delta": 0.1}
+    delta: float  # band width δ (rad), set from the parameters by UVMSTask.__init__
 
     def _limits(self, model) -> tuple[np.ndarray, ...]:
         """``(jlmin, jlmax, jlmin + δ, jlmax − δ, mid)`` of ``model`` (computed once per model)."""

@@ -19,6 +19,8 @@ from .task_base import DIRECTION_EPS, UVMSTask, banded_bound
 class _TargetTask(UVMSTask):
     """Shared geometry of the tasks looking at a target: horizontal vehicle→target vector d."""
 
+    target: np.ndarray  # world point (m), set from the parameters by UVMSTask.__init__
+
     def _horizontal(self, ctx) -> tuple[float, float, float]:
         """``(d_x, d_y, ‖d‖)`` of ``d = P_h(target − p_v)`` (``d_z = 0``)."""
         tx, ty = float(self.target[0]), float(self.target[1])
