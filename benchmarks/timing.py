@@ -36,6 +36,8 @@ from .optimality import meaningful, squared_residuals, unified_index
 
 #: DAQP's row sense of a soft (least-squares) row in its hierarchical mode.
 DAQP_SOFT = 8
+#: DAQP's exit flag of an optimal solve.
+DAQP_OPTIMAL = 1
 
 
 def daqp_problem(levels):
@@ -65,7 +67,7 @@ def _keyed(levels, index):
     return [index.get(level[0].name, k + 1) for k, level in enumerate(levels)]
 
 
-def _timed(solver, levels, repeats: int):
+def fastest_solve(solver, levels, repeats: int):
     """The fastest of ``repeats`` solves: ``(wall_s, solution)``."""
     best = None
     for _ in range(repeats):
@@ -123,7 +125,7 @@ def _method_times(solver, stacks, index, repeats: int) -> dict:
             pass
     for levels in stacks:
         try:
-            wall, sol = _timed(solver, levels, repeats)
+            wall, sol = fastest_solve(solver, levels, repeats)
         except Exception:  # a failing stack is counted, never fatal
             failures += 1
             continue
@@ -182,7 +184,7 @@ def daqp_yardstick(stacks, reference, repeats: int = 3) -> dict:
         x, flag, _, _ = runs[0]
         walls.append(min(r[2] for r in runs))
         internals.append(min(r[3] for r in runs))
-        if flag != 1:
+        if flag != DAQP_OPTIMAL:
             flags += 1
         if reference is None:
             continue

@@ -26,18 +26,10 @@ import time
 
 import numpy as np
 
-from .timing import daqp_hierarchical
+from .timing import DAQP_OPTIMAL, daqp_hierarchical, fastest_solve
 
 #: Repetitions per stack and method in :func:`daqp_ratio`.
 DAQP_REPEATS = 3
-#: DAQP's exit flag of an optimal solve.
-DAQP_OPTIMAL = 1
-
-
-def _solve_time(solver, levels) -> float:
-    start = time.perf_counter()
-    solver.solve(levels)
-    return time.perf_counter() - start
 
 
 def _untimed_first_solve(solver, stacks) -> None:
@@ -67,7 +59,7 @@ def daqp_ratio(solver, stacks, repeats: int = DAQP_REPEATS) -> dict:
     _untimed_first_solve(solver, stacks)
     for levels in stacks:
         try:
-            best = min(_solve_time(solver, levels) for _ in range(repeats))
+            best, _ = fastest_solve(solver, levels, repeats)
         except Exception:  # a failing stack is counted, never fatal
             failures += 1
             continue

@@ -117,7 +117,7 @@ class ICAT:
         for k, level in enumerate(stacked, start=1):
             if level.J.shape[0] == 0:  # an empty level asks for nothing
                 continue
-            lam, thr, priority_weight = _level_params(k, level)
+            lam, thr, priority_weight = level_params(k, level.tasks)
             a = np.concatenate([t.activation for t in level.tasks])
             xdot = np.concatenate([t.reference for t in level.tasks])
             Q, rho = icat_task(a, level.J, Q, rho, xdot, lam, thr, priority_weight)
@@ -133,9 +133,10 @@ class ICAT:
         )
 
 
-def _level_params(k: int, level) -> tuple[float, float, float]:
-    params = {t.icat for t in level.tasks}
+def level_params(k: int, tasks) -> tuple[float, float, float]:
+    """The common ``(λ, threshold, η)`` of level ``k``'s tasks (they must agree)."""
+    params = {t.icat for t in tasks}
     if len(params) > 1:
-        names = ", ".join(f"{t.name}={t.icat}" for t in level.tasks)
+        names = ", ".join(f"{t.name}={t.icat}" for t in tasks)
         raise ConfigurationError(f"level {k}: tasks have different iCAT parameters ({names})")
     return params.pop()

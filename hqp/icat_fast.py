@@ -19,9 +19,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import hierarchy
-from .errors import ConfigurationError
 from .hierarchy import Level
-from .icat import DAMPING_PARAMS, ICAT
+from .icat import DAMPING_PARAMS, ICAT, level_params
 from .solution import Solution
 from .tasks import interval_residual
 
@@ -44,22 +43,22 @@ class FastICAT(ICAT):
         start = time.perf_counter()
         hierarchy.validate(levels)
         tasks: list = []
-        ptr = [0]
+        ptr = [0]  # every level's rows, for the slacks
+        solved = [0]  # the non-empty levels' rows, for the kernel (an empty level asks nothing)
         params = []
         for k, level in enumerate(levels, start=1):
-            if not level:  # an empty level asks nothing: the reference's loop handles it
-                self.fallbacks += 1
-                return super().solve(levels)
-            tasks.extend(level)
             ptr.append(ptr[-1] + sum([t.J.shape[0] for t in level]))
-            params.append(_params(k, level))
+            if level:
+                tasks.extend(level)
+                solved.append(ptr[-1])
+                params.append(level_params(k, level))
         J = np.concatenate([t.J for t in tasks])
         try:
             Q, rho = self._solve(
                 J,
                 np.concatenate([t.activation for t in tasks]),
                 np.concatenate([t.reference for t in tasks]),
-                np.array(ptr, dtype=np.int64),
+                np.array(solved, dtype=np.int64),
                 np.array(params),
                 self._damping,
             )
@@ -80,13 +79,3 @@ class FastICAT(ICAT):
             solve_time=time.perf_counter() - start,
             extras={"Q": Q, "kernel": "numba"},
         )
-
-
-def _params(k: int, level: Level) -> tuple[float, float, float]:
-    """The level's common ``(λ, threshold, η)``, as :class:`hqp.ICAT` requires."""
-    first = level[0].icat
-    for task in level:
-        if task.icat != first:
-            names = ", ".join(f"{t.name}={t.icat}" for t in level)
-            raise ConfigurationError(f"level {k}: tasks have different iCAT parameters ({names})")
-    return first

@@ -154,15 +154,14 @@ class KernelCascade:
 
     def _fallback_reason(self, code: int, status: np.ndarray, error) -> tuple[int, str]:
         """``(level index as in Solution.fallbacks, why)`` of a kernel solve that failed."""
-        if error is not None:
-            status[:] = 0
-            first = str(error).strip().splitlines()[0][:120] if str(error).strip() else ""
-            return 0, f"numba kernel raised {type(error).__name__} ({first})"
-        if code == self._kernel.NOT_FINITE:
-            status[:] = 0
-            return int(status.size), "numba kernel answer not finite"
         unset = np.flatnonzero(status == 0)
         status[:] = 0  # no kept statuses from a failed solve
+        if error is not None:
+            message = str(error).strip()
+            first = message.splitlines()[0][:120] if message else ""
+            return 0, f"numba kernel raised {type(error).__name__} ({first})"
+        if code == self._kernel.NOT_FINITE:
+            return int(status.size), "numba kernel answer not finite"
         level = int(unset[0]) if unset.size else int(status.size)  # size: the min-norm stage
         return level, (
             f"numba kernel: active set not certified within {MAX_ACTIVE_SET_ITERATIONS} updates"

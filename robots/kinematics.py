@@ -74,12 +74,13 @@ def regularized_pinv(
     return reg_pinv(M, lam, threshold)
 
 
+#: Index rotations of a cross product: (a × b)_i = a_{i+1} b_{i+2} − a_{i+2} b_{i+1}.
+_NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
 def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Column-wise cross products ``a[:, j] × b[:, j]`` of two 3 × n arrays."""
     return a[_NEXT] * b[_PREV] - a[_PREV] * b[_NEXT]
-
-
-_NEXT, _PREV = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def manipulability_gradient(Je: np.ndarray, X: np.ndarray, mu: float) -> np.ndarray:
@@ -98,7 +99,7 @@ def manipulability_gradient(Je: np.ndarray, X: np.ndarray, mu: float) -> np.ndar
     ``v_j`` its axis) fits the same formula; a joint off the flange's chain has a zero column and
     contributes nothing (columns on the chain are in parent-before-child order, as Pinocchio
     numbers joints). Checked against Pinocchio's Hessian and finite differences
-    (tests/test_kinematics_speed.py).
+    (tests/test_fast_kinematics.py).
     """
     Z, V, Xw, Xv = Je[:3], Je[3:], X[:3], X[3:]
     c = _cross_columns(Z, Xw) + _cross_columns(V, Xv)
