@@ -7,11 +7,14 @@ both (``bJe``, the tool Jacobian), as in the course code.
 A :class:`Kinematics` object is produced by :meth:`robots.UVMSModel.kinematics`, which runs one
 Pinocchio pass (joint Jacobians + frame placements) and copies out the tool pose and the
 flange/tool Jacobians. Everything else is derived lazily on first access and cached on the object
-(``functools.cached_property``): the control loop pays only for what its tasks read. The
-manipulability gradient is in closed form from ``bJe`` (:func:`manipulability_gradient`), no
-second Pinocchio pass; Pinocchio's kinematic Hessian (``dbJe_dq``) stays available as its
-reference (it reruns Pinocchio from the configuration stored on the object, so it stays correct
-even if the model has computed other states since).
+(:class:`lazy`, a lock-free ``functools.cached_property``): the control loop pays only for what
+its tasks read. The manipulability gradient is in closed form from ``bJe``
+(:func:`manipulability_gradient`), no second Pinocchio pass; Pinocchio's kinematic Hessian
+(``dbJe_dq``) stays available as its reference (it reruns Pinocchio from the configuration stored
+on the object, so it stays correct even if the model has computed other states since). Away from
+singularities μ and its gradient come from one compiled call
+(:mod:`robots._manipulability_kernel`), the numpy/LAPACK code here being its readable reference
+and its fallback.
 
 Internally Pinocchio is evaluated with the free flyer at the identity, i.e. Pinocchio's world is
 ``<v>``: every arm quantity the tasks need is relative to the vehicle, and this keeps the
@@ -22,8 +25,8 @@ composed with ``wTv`` afterwards.
 from __future__ import annotations
 
 import math
-from functools import cached_property
-from typing import Protocol
+from collections.abc import Callable
+from typing import Generic, Protocol, TypeVar, overload
 
 import numpy as np
 from scipy.linalg import lapack
@@ -31,6 +34,32 @@ from scipy.linalg import lapack
 from hqp.icat import reg_pinv
 
 from .transforms import rot
+
+T = TypeVar("T")
+
+
+class lazy(Generic[T]):
+    """A property computed on first access and stored in the instance's ``__dict__`` (which then
+    shadows it): ``functools.cached_property`` without the per-access lock it takes on Python
+    < 3.12 (~1 µs per first access, several per control step)."""
+
+    def __init__(self, func: Callable[..., T]) -> None:
+        self.func = func
+        self.name = func.__name__
+        self.__doc__ = func.__doc__
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> lazy[T]: ...
+    @overload
+    def __get__(self, obj: object, owner: type | None = None) -> T: ...
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.func(obj)
+        return value
 
 
 class KinematicModel(Protocol):
@@ -109,6 +138,19 @@ def manipulability_gradient(Je: np.ndarray, X: np.ndarray, mu: float) -> np.ndar
     return mu * ((Z * after).sum(axis=0) + (V * before).sum(axis=0))
 
 
+_COMPILED: list[Callable] = []
+
+
+def _compiled() -> Callable:
+    """The compiled manipulability (imported on first use: numba compiles or loads its cache
+    then, not when the robots package is imported)."""
+    if not _COMPILED:
+        from ._manipulability_kernel import manipulability_and_gradient
+
+        _COMPILED.append(manipulability_and_gradient)
+    return _COMPILED[0]
+
+
 class Kinematics:
     """Poses and task Jacobians of a UVMS at ``(η, q)``; see the module docstring.
 
@@ -137,17 +179,17 @@ class Kinematics:
 
     # ---- poses --------------------------------------------------------------------------
 
-    @cached_property
+    @lazy
     def vTe(self) -> np.ndarray:
         """Flange in the vehicle (4×4): ``vTt · tTe`` (the tool is rigid on the flange)."""
         return self.vTt @ self._model._tTe
 
-    @cached_property
+    @lazy
     def wRv(self) -> np.ndarray:
         """Vehicle attitude ``rot(roll, pitch, yaw)`` (3×3)."""
-        return rot(self.eta[3], self.eta[4], self.eta[5])
+        return rot(*self.eta[3:].tolist())
 
-    @cached_property
+    @lazy
     def wTv(self) -> np.ndarray:
         """Vehicle pose in the world (4×4), ``[[wRv, ʷp_v], [0, 1]]``."""
         T = np.zeros((4, 4))  # (not transforms.homogeneous: np.eye costs more than the rest)
@@ -156,24 +198,24 @@ class Kinematics:
         T[3, 3] = 1.0
         return T
 
-    @cached_property
+    @lazy
     def vTb(self) -> np.ndarray:
         """Arm base in the vehicle (4×4, constant)."""
         return self._model.vTb.copy()
 
-    @cached_property
+    @lazy
     def bTe(self) -> np.ndarray:
         """Flange in the arm base (4×4)."""
         return self._model._bTv @ self.vTe
 
-    @cached_property
+    @lazy
     def wTt(self) -> np.ndarray:
         """Tool in the world (4×4)."""
         return self.wTv @ self.vTt
 
     # ---- arm Jacobians ------------------------------------------------------------------
 
-    @cached_property
+    @lazy
     def bJe(self) -> np.ndarray:
         """Geometric Jacobian of the flange origin in ``<b>`` (6 × n_arm), rows ``[ω; v]``.
 
@@ -182,7 +224,7 @@ class Kinematics:
         """
         return self._model._bRv6 @ self._J_flange[ANGULAR_FIRST, 6:]
 
-    @cached_property
+    @lazy
     def dbJe_dq(self) -> np.ndarray:
         """``[k] = ∂bJe/∂q_k`` (n_arm × 6 × n_arm), from Pinocchio's kinematic Hessian (a second
         Pinocchio pass: the reference of :func:`manipulability_gradient`)."""
@@ -191,7 +233,7 @@ class Kinematics:
             model.pinocchio_vehicle_frame_configuration(self.q)
         )
 
-    @cached_property
+    @lazy
     def _gram_cholesky(self) -> tuple[np.ndarray, bool]:
         """``(L, ok)``: the Cholesky factor of ``G = bJe bJeᵀ`` (LAPACK ``dpotrf``, lower) and
         whether ``G`` is numerically positive definite (a rank-deficient ``bJe`` is not)."""
@@ -199,28 +241,56 @@ class Kinematics:
         L, info = lapack.dpotrf(J @ J.T, lower=1)
         return L, info == 0 and J.shape[0] <= J.shape[1]
 
-    @cached_property
+    @lazy
+    def _compiled_manipulability(self) -> tuple[float, np.ndarray] | None:
+        """``(μ, Jμ)`` from :func:`robots._manipulability_kernel.manipulability_and_gradient`, or
+        None where it declines (not positive definite, or a singular value near the damping of
+        :func:`regularized_pinv`): then the readable path below answers."""
+        J = self.bJe
+        grad = np.empty(J.shape[1])
+        mu, ok = _compiled()(J, NORMAL_EQUATIONS_MIN_SV, grad)
+        return (mu, grad) if ok else None
+
+    @lazy
     def manipulability(self) -> float:
-        """``μ = √det(bJe bJeᵀ)`` (m³/rad³-ish mixed units, as in the course code):
-        ``Π L_ii`` of the Cholesky factor, ``det`` by LU where ``G`` is not positive definite."""
+        """``μ = √det(bJe bJeᵀ)`` (m³/rad³-ish mixed units, as in the course code); compiled
+        (:attr:`_compiled_manipulability`) or :meth:`_manipulability_reference`."""
+        compiled = self._compiled_manipulability
+        return compiled[0] if compiled is not None else self._manipulability_reference()
+
+    def _manipulability_reference(self) -> float:
+        """μ as ``Π L_ii`` of the Cholesky factor, ``det`` by LU where ``G`` is not positive
+        definite (the readable path)."""
         L, ok = self._gram_cholesky
         if ok:
             return math.prod(L.diagonal().tolist())
         J = self.bJe
         return math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
 
-    @cached_property
+    @lazy
     def manipulability_jacobian(self) -> np.ndarray:
         """``[Jμ, 0₁ₓ₆]`` (1 × nv), ``Jμ_k = μ·tr(∂bJe/∂q_k · bJe⁺)`` (docs/tasks.md).
 
         ``bJe⁺`` is :func:`regularized_pinv` (λ = thr = 1e-4); with the exact pseudo-inverse this
         is the exact gradient of μ, since ``∂ log det(JJᵀ) = 2 tr(∂J · J⁺)``. The trace is summed
-        in closed form by :func:`manipulability_gradient`.
+        in closed form: compiled (:attr:`_compiled_manipulability`) or by
+        :meth:`manipulability_jacobian_reference`.
         """
+        compiled = self._compiled_manipulability
+        if compiled is None:
+            return self.manipulability_jacobian_reference()
+        n = self._model.n_arm
+        J = np.zeros((1, n + 6))
+        J[0, :n] = compiled[1]
+        return J
+
+    def manipulability_jacobian_reference(self) -> np.ndarray:
+        """:attr:`manipulability_jacobian` by the readable numpy/LAPACK path
+        (:func:`manipulability_gradient` on :meth:`_manipulability_pinv_t`)."""
         n = self._model.n_arm
         J = np.zeros((1, n + 6))
         J[0, :n] = manipulability_gradient(
-            self.bJe, self._manipulability_pinv_t(), self.manipulability
+            self.bJe, self._manipulability_pinv_t(), self._manipulability_reference()
         )
         return J
 
@@ -241,7 +311,7 @@ class Kinematics:
         L, ok = self._gram_cholesky
         if ok and m > 1:
             mean = float(np.einsum("ij,ij->", Je, Je)) / (m - 1)  # tr G = ‖bJe‖_F²
-            if self.manipulability > NORMAL_EQUATIONS_MIN_SV * mean ** ((m - 1) / 2):
+            if self._manipulability_reference() > NORMAL_EQUATIONS_MIN_SV * mean ** ((m - 1) / 2):
                 X, info = lapack.dpotrs(L, Je, lower=1)
                 if info == 0:
                     return X
@@ -249,7 +319,7 @@ class Kinematics:
 
     # ---- task Jacobians (m × nv, control order) -------------------------------------------
 
-    @cached_property
+    @lazy
     def tool_jacobian(self) -> np.ndarray:
         """Tool twist ``[ω_t; v_t]`` expressed in ``<v>`` (6 × nv).
 
@@ -258,7 +328,7 @@ class Kinematics:
         """
         return self._J_tool[self._model._tool_rows_cols]
 
-    @cached_property
+    @lazy
     def vehicle_linear_jacobian(self) -> np.ndarray:
         """World linear velocity of the vehicle origin, ``[0₃ₓₙ, wRv, 0₃]`` (3 × nv)."""
         n = self._model.n_arm
@@ -266,7 +336,7 @@ class Kinematics:
         J[:, n : n + 3] = self.wRv
         return J
 
-    @cached_property
+    @lazy
     def vehicle_angular_jacobian(self) -> np.ndarray:
         """World angular velocity of the vehicle, ``[0₃ₓₙ, 0₃, wRv]`` (3 × nv)."""
         n = self._model.n_arm
@@ -274,7 +344,7 @@ class Kinematics:
         J[:, n + 3 :] = self.wRv
         return J
 
-    @cached_property
+    @lazy
     def altitude_jacobian(self) -> np.ndarray:
         """World-z velocity of the vehicle origin, ``[0₁ₓₙ, e_zᵀ wRv, 0₁ₓ₃]`` (1 × nv)."""
         n = self._model.n_arm

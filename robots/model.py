@@ -6,11 +6,11 @@ arm from the shipped URDFs, or with another arm (``arm="panda"`` / ``"xarm7"`` /
 :class:`~robots.catalog.ArmSpec`) mounted by :func:`robots.builder.build_uvms`.
 
 Hot path: :meth:`UVMSModel.kinematics` (or :meth:`UVMSModel.trusted_kinematics` for a control
-loop's own state arrays, no re-validation) does one Pinocchio pass (``computeJointJacobians`` +
-``updateFramePlacements``) on a preallocated ``pin.Data`` into a preallocated configuration and
-copies out the tool pose and two frame Jacobians; every index array used to reorder Pinocchio's
-``[free flyer; arm]`` columns and ``[linear; angular]`` rows into the control order is built
-once here.
+loop's own state arrays, no re-validation) does one Pinocchio pass (``computeJointJacobians``,
+then the two frame Jacobians and the tool frame's placement) on a preallocated ``pin.Data``
+into a preallocated configuration and copies out the tool pose and the two frame Jacobians;
+every index array used to reorder Pinocchio's ``[free flyer; arm]`` columns and
+``[linear; angular]`` rows into the control order is built once here.
 """
 
 from __future__ import annotations
@@ -118,6 +118,12 @@ class UVMSModel:
         self.eTt = np.eye(4) if eTt is None else homogeneous_matrix("eTt", eTt)
         self._tool_id = add_tool_frame(model, flange_frame, self.eTt, TOOL_FRAME)
         self._flange_id = model.getFrameId(flange_frame)
+        tool_frame, flange = model.frames[self._tool_id], model.frames[self._flange_id]
+        # eTt = I (every catalogue robot): the tool frame is the flange frame, placement for
+        # placement, so Pinocchio gives both the same Jacobian and one call serves both
+        self._tool_is_flange = tool_frame.parentJoint == flange.parentJoint and np.array_equal(
+            tool_frame.placement.homogeneous, flange.placement.homogeneous
+        )
         self.pin_model = model
         self._data = model.createData()
 
@@ -159,17 +165,18 @@ class UVMSModel:
         (not copied), so the caller must not modify them afterwards."""
         q_pin = self._q_pin_buffer
         q_pin[7:] = q
-        model, data = self.pin_model, self._data
+        model, data, tool = self.pin_model, self._data, self._tool_id
         pin.computeJointJacobians(model, data, q_pin)  # includes the forward kinematics
-        pin.updateFramePlacements(model, data)
-        return Kinematics(
-            self,
-            eta,
-            q,
-            data.oMf[self._tool_id].homogeneous,
-            pin.getFrameJacobian(model, data, self._flange_id, _LWA),
-            pin.getFrameJacobian(model, data, self._tool_id, _LWA),
-        )
+        J_tool = pin.getFrameJacobian(model, data, tool, _LWA)
+        if self._tool_is_flange:
+            J_flange = J_tool  # (read only by Kinematics, never written)
+        else:
+            J_flange = pin.getFrameJacobian(model, data, self._flange_id, _LWA)
+        # Only the tool frame's placement is read: updateFramePlacement (one frame) instead of
+        # updateFramePlacements (all of them), and its returned SE3 instead of data.oMf[...]
+        # (indexing oMf copies the whole vector's proxy first). Same product oMi·placement.
+        vTt = pin.updateFramePlacement(model, data, tool).homogeneous
+        return Kinematics(self, eta, q, vTt, J_flange, J_tool)
 
     def pinocchio_vehicle_frame_configuration(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of joints ``q`` with the free flyer at the identity (the

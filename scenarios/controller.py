@@ -13,6 +13,7 @@ and keep that solve's joint rates.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import NamedTuple
@@ -22,7 +23,7 @@ import numpy as np
 import hqp
 from hqp.protocol import HierarchySolver
 
-from .mission import Action, Mission
+from .mission import Mission
 from .tasks import Context, UVMSTask, VehicleVelocityConstraint
 
 Levels = list[list[hqp.Task]]
@@ -45,6 +46,15 @@ class StepResult:
     task_time: float = 0.0  # s, task evaluation and level assembly
     old_levels: Levels | None = None  # "blend" in a transition: the previous action's levels
     blend: float = 1.0  # ... and the blend s of ẏ = (1 − s) ẏ_old + s ẏ_new
+
+    @classmethod
+    def built(cls, **fields) -> StepResult:
+        """The same object as ``StepResult(**fields)`` (every field given), without the frozen
+        dataclass's per-field ``object.__setattr__`` (~3 µs per step): its own ``__dict__``
+        filled at once."""
+        result = object.__new__(cls)
+        result.__dict__.update(fields)
+        return result
 
     @cached_property
     def values(self) -> dict[str, float]:
@@ -74,6 +84,58 @@ class _Solved(NamedTuple):
     blend: float = 1.0
 
 
+class _Plan(NamedTuple):
+    """What a ``blend`` step of one (action, previous action) pair evaluates and stacks."""
+
+    evaluators: list[tuple[str, Callable]]  # (task name, its evaluate), in hierarchy order
+    levels: list[list[str]]  # the current action's levels (task names)
+    old_levels: list[list[str]] | None  # in a transition: the previous action's levels
+
+
+def _plan(mission: Mission, previous: int | None, tasks: dict[str, UVMSTask]) -> _Plan:
+    """The tasks of the current action (and of ``previous``'s in a transition), in hierarchy
+    order, and both actions' levels (:meth:`Mission.levels`)."""
+    action = mission.action
+    old = mission.actions[previous] if previous is not None else None
+    names = set(action.tasks) | (set(old.tasks) if old is not None else set())
+    order = [n for level in mission.hierarchy for n in level if n in names]
+    return _Plan(
+        [(n, tasks[n].evaluate) for n in order],
+        mission.levels(action),
+        mission.levels(old) if old is not None else None,
+    )
+
+
+class _PhasePlan(NamedTuple):
+    """What a ``phase`` step of one (action, previous action) pair evaluates and stacks."""
+
+    evaluators: list[tuple[str, Callable, int]]  # (name, evaluate, phase kind: 0 kept, 1 in, 2 out)
+    levels: list[list[str]]  # the levels of old ∪ new (Mission.phased_levels' structure)
+    current: list[list[str]]  # the current action's levels
+
+
+def _phase_plan(mission: Mission, previous: int | None, tasks: dict[str, UVMSTask]) -> _PhasePlan:
+    """:meth:`Mission.phased_levels`' structure, computed once: which tasks, in which levels,
+    each with the kind of its sequencing activation (1, ``s`` or ``1 − s``)."""
+    new = set(mission.action.tasks)
+    old = set(mission.actions[previous].tasks) if previous is not None else set()
+    levels, evaluators = [], []
+    for level in mission.hierarchy:
+        row = []
+        for name in level:
+            if name in new:
+                kind = 0 if name in old or not old else 1
+            elif name in old:
+                kind = 2
+            else:
+                continue
+            row.append(name)
+            evaluators.append((name, tasks[name].evaluate, kind))
+        if row:
+            levels.append(row)
+    return _PhasePlan(evaluators, levels, mission.levels(mission.action))
+
+
 class Controller:
     """Runs a :class:`Mission` with a solver of the :class:`hqp.protocol.HierarchySolver` kind."""
 
@@ -97,21 +159,22 @@ class Controller:
         self.coordination = coordination
         nv = next(iter(tasks.values())).nv
         self._vehicle_constraint = VehicleVelocityConstraint("vehicle_velocity_constraint", nv)
-        # per action (and per transition pair): the task names in hierarchy order, computed
-        # once instead of at every step
-        self._action_levels: dict[Action, list[list[str]]] = {}
-        self._evaluation_order: dict[tuple[Action, Action | None], list[str]] = {}
+        # per (action, previous action in a transition): what to evaluate and how to stack it,
+        # worked out once (keyed by the actions' indices: ints hash faster than frozen dataclasses)
+        self._plans: dict[tuple[int, int | None], _Plan] = {}
+        self._phase_plans: dict[tuple[int, int | None], _PhasePlan] = {}
 
     def step(self, ctx: Context, disturbance: np.ndarray | None = None) -> StepResult:
         start = time.perf_counter()
-        solve = self._phased if self.transitions == "phase" else self._blended
-        s = solve(ctx)
+        s = self._phased(ctx) if self.transitions == "phase" else self._blended(ctx)
         command, solutions = s.command, s.solutions
         if self.coordination:
             command, extra = self._coordinate(ctx, s, disturbance)
             solutions = solutions + extra
-        solve_time = sum(sol.solve_time for sol in solutions)
-        return StepResult(  # built once, complete (frozen)
+        solve_time = 0.0
+        for sol in solutions:
+            solve_time += sol.solve_time
+        return StepResult.built(  # built once, complete (frozen)
             command=command,
             evaluated=s.evaluated,
             levels=s.levels,
@@ -126,45 +189,40 @@ class Controller:
     # -- one hierarchy ---------------------------------------------------------------------------
     def _phased(self, ctx: Context) -> _Solved:
         """One solve of both actions' tasks, activations phased by the mission (``phase``)."""
-        phased = self.mission.phased_levels(ctx.t)
-        evaluated = {n: self.tasks[n].evaluate(ctx, s) for lvl in phased for n, s in lvl}
-        solved = [[evaluated[n][0] for n, _ in lvl] for lvl in phased]
+        mission, t = self.mission, ctx.t
+        previous = mission.previous if mission.in_transition(t) else None
+        key = (mission.index, previous)
+        plan = self._phase_plans.get(key)
+        if plan is None:
+            plan = self._phase_plans[key] = _phase_plan(mission, previous, self.tasks)
+        # the sequencing activation a_p of each task (Mission.phased_levels): kept 1, entering
+        # s, leaving 1 − s (outside a transition every task is kept)
+        s = mission.blend(t) if previous is not None else 1.0
+        phases = (1.0, s, 1.0 - s)
+        evaluated = {n: ev(ctx, phases[kind]) for n, ev, kind in plan.evaluators}
+        solved = [[evaluated[n][0] for n in lvl] for lvl in plan.levels]
         sol = self.solver.solve(solved)
-        current = self._levels_of(self.mission.action, evaluated)
+        current = [[evaluated[n][0] for n in lvl] for lvl in plan.current]
         return _Solved(evaluated, sol.x, current, solved, [sol])
 
     def _blended(self, ctx: Context) -> _Solved:
         """Each action's hierarchy solved, the answers blended in a transition (``blend``)."""
         mission, t = self.mission, ctx.t
         previous = mission.previous if mission.in_transition(t) else None
-        old = mission.actions[previous] if previous is not None else None
-        tasks = self.tasks
-        evaluated = {n: tasks[n].evaluate(ctx) for n in self._order(mission.action, old)}
-        current = self._levels_of(mission.action, evaluated)
+        key = (mission.index, previous)
+        plan = self._plans.get(key)
+        if plan is None:
+            plan = self._plans[key] = _plan(mission, previous, self.tasks)
+        evaluated = {n: ev(ctx) for n, ev in plan.evaluators}
+        current = [[evaluated[n][0] for n in lvl] for lvl in plan.levels]
         sol = self.solver.solve(current)
-        if old is None:
+        if plan.old_levels is None:
             return _Solved(evaluated, sol.x, current, current, [sol])
         blend = mission.blend(t)
-        old_levels = self._levels_of(old, evaluated)
+        old_levels = [[evaluated[n][0] for n in lvl] for lvl in plan.old_levels]
         sol_old = self.solver.solve(old_levels)
         command = (1.0 - blend) * sol_old.x + blend * sol.x
         return _Solved(evaluated, command, current, current, [sol, sol_old], old_levels, blend)
-
-    def _order(self, action: Action, old: Action | None) -> list[str]:
-        """The tasks of ``action`` (and of ``old`` in a transition), in hierarchy order."""
-        key = (action, old)
-        order = self._evaluation_order.get(key)
-        if order is None:
-            names = set(action.tasks) | (set(old.tasks) if old is not None else set())
-            order = [n for level in self.mission.hierarchy for n in level if n in names]
-            self._evaluation_order[key] = order
-        return order
-
-    def _levels_of(self, action: Action, evaluated) -> Levels:
-        names = self._action_levels.get(action)
-        if names is None:
-            names = self._action_levels[action] = self.mission.levels(action)
-        return [[evaluated[n][0] for n in lvl] for lvl in names]
 
     # -- coordination (Q10) ----------------------------------------------------------------------
     def _coordinate(self, ctx: Context, s: _Solved, disturbance) -> tuple[np.ndarray, list]:

@@ -76,15 +76,17 @@ class Simulation:
         steps = []
         for i in range(n_steps):
             t = i * sc.dt
-            # The simulated sensor is the world, not the controller: it stays outside the timing.
+            # The simulated sensor and disturbance are the world, not the controller: they stay
+            # outside the timing (step = kinematics + controller step).
             altitude = self._altitude(pose)
             start = time.perf_counter()
             kin = model.trusted_kinematics(pose, q)  # the loop's own fresh arrays
             ctx = Context(t=t, kin=kin, model=model, altitude=altitude)
             kin_time = time.perf_counter() - start
             disturbance = self._disturbance(t, kin)
+            start = time.perf_counter()
             result = self.controller.step(ctx, disturbance)
-            step_time = time.perf_counter() - start
+            step_time = kin_time + (time.perf_counter() - start)
             applied = result.command.copy()
             if disturbance is not None:
                 applied[model.n_arm :] += disturbance
@@ -143,11 +145,15 @@ class Simulation:
         return self.sensor.measure(robots.pose_from_eta(pose))[1]
 
     def _disturbance(self, t: float, kin) -> np.ndarray | None:
-        """The Q10 disturbance: a world-frame linear velocity rotated into <v>."""
+        """The Q10 disturbance: a world-frame linear velocity rotated into <v>. (``wRv`` is
+        rebuilt from the pose, the same matrix as ``kin.wRv``: reading that would compute the
+        controller's cached attitude outside the step's timing.)"""
         coord = self.scenario.coordination
         if coord is None:
             return None
-        return np.concatenate([kin.wRv.T @ coord.velocity(t), np.zeros(3)])
+        eta = kin.eta
+        wRv = robots.rot(eta[3], eta[4], eta[5])
+        return np.concatenate([wRv.T @ coord.velocity(t), np.zeros(3)])
 
 
 class _Log:

@@ -28,7 +28,7 @@ DIRECTION_EPS = 1e-9
 BAND_EPS = 1e-9
 
 
-@dataclass
+@dataclass(slots=True)  # (slots: built at every step, ~25 % cheaper)
 class Context:
     """What a task may read at one control step."""
 
@@ -165,7 +165,11 @@ class UVMSTask:
 
     def _inequality(self, J, lower, upper, xdot, activation, phase):
         """``lower ≤ J ẏ ≤ upper`` (``None``: free side) tracking ``ẋ`` in iCAT."""
-        a = self._total_activation(activation, phase, J.shape[0])
+        m = J.shape[0]
+        if m == 1 and type(activation) is float:  # the common one-row case, inlined
+            a = np.array((min(max(activation * phase, 0.0), 1.0),))
+        else:
+            a = self._total_activation(activation, phase, m)
         return hqp.Inequality.trusted(
             J, lower, upper, name=self.name, reference=xdot, activation=a, icat=self.icat
         )

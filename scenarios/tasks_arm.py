@@ -12,7 +12,8 @@ import math
 import numpy as np
 from hqp.robots.transforms import homogeneous, rot
 
-from hqp.bells import dec, inc
+import hqp
+from hqp.bells import dec
 
 from .task_base import BAND_EPS, UVMSTask, banded_bound, saturated, versor_lemma_floats
 
@@ -31,7 +32,9 @@ class Manipulability(UVMSTask):
         xdot = self.gain * (self.target - mu)
         relax = self.gain * (self.mu_high - self.mu_low)
         lower = banded_bound(xdot, a, relax, "lower")
-        J = np.asarray(kin.manipulability_jacobian, float).reshape(1, -1)
+        J = kin.manipulability_jacobian  # 1 × nv from the kinematics (a row given flat: as one)
+        if J.ndim != 2:
+            J = np.asarray(J, float).reshape(1, -1)
         return self._inequality(J, lower, None, xdot, a, phase), mu
 
 
@@ -52,13 +55,15 @@ class ToolPosition(UVMSTask):
     def __init__(self, name, nv, **params):
         super().__init__(name, nv, **params)
         self.wTg = homogeneous(rot(*self.goal_rpy), self.goal_position)
+        self._wRg = self.wTg[:3, :3].copy()
+        self._goal_position = self.wTg[:3, 3].copy()
 
     def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
         wRv, vTt = kin.wRv, kin.vTt
-        vRg = wRv.T @ self.wTg[:3, :3]
+        vRg = wRv.T @ self._wRg
         ang = [-r for r in versor_lemma_floats(vRg, vTt[:3, :3])]
-        lin = (wRv.T @ (self.wTg[:3, 3] - kin.wTv[:3, 3]) - vTt[:3, 3]).tolist()
+        lin = (wRv.T @ (self._goal_position - kin.wTv[:3, 3]) - vTt[:3, 3]).tolist()
         g, limit = self.gain, self.saturation
         xdot = saturated([g * v for v in ang], limit) + saturated([g * v for v in lin], limit)
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
@@ -74,32 +79,48 @@ class JointLimits(UVMSTask):
     defaults = {"gain": 0.5, "delta": 0.1}
     delta: float  # band width δ (rad), set from the parameters by UVMSTask.__init__
 
-    def _limits(self, model) -> tuple[np.ndarray, ...]:
-        """``(jlmin, jlmax, jlmin + δ, jlmax − δ, mid)`` of ``model`` (computed once per model)."""
+    def _limits(self, model) -> list[tuple[float, float, float, float, float]]:
+        """Per joint ``(jlmin, jlmax, jlmin + δ, jlmax − δ, mid)`` of ``model`` as floats
+        (computed once per model)."""
         cached = self.__dict__.get("_limits_of")
         if cached is None or cached[0] is not model:
             lo, hi = model.jlmin, model.jlmax
-            cached = (model, lo, hi, lo + self.delta, hi - self.delta, (lo + hi) / 2.0)
+            columns = (lo, hi, lo + self.delta, hi - self.delta, (lo + hi) / 2.0)
+            cached = (model, list(zip(*(c.tolist() for c in columns), strict=True)))
             self._limits_of = cached
-        return cached[1:]
+        return cached[1]
 
     def evaluate(self, ctx, phase=1.0):
         q = ctx.kin.q
-        lo, hi, lo_band, hi_band, mid = self._limits(ctx.model)
         J = self._selection(0, self.n_arm)
-        a_lo = dec(lo, lo_band, 0.0, 1.0, q)
-        a_hi = inc(hi_band, hi, 0.0, 1.0, q)
-        xdot = self.gain * (mid - q)
-        relax = self.gain * self.delta
-        # banded_bound per joint: b = r ∓ c(1 − A)/A where A > BAND_EPS, free (±inf) elsewhere
-        lower = np.where(
-            a_lo > BAND_EPS, xdot - relax * (1.0 - a_lo) / np.maximum(a_lo, BAND_EPS), -np.inf
+        gain, relax = self.gain, self.gain * self.delta
+        lower, upper, xdot, activation = [], [], [], []
+        margin = math.inf
+        # per joint, in floats (7 joints: numpy's per-call cost would dominate): the bells
+        # A_lo = Dec(jlmin, jlmin + δ, 0, 1, q), A_hi = Inc(jlmax − δ, jlmax, 0, 1, q) written out
+        # as hqp.bells does them, then banded_bound on each side
+        limits = self._limits(ctx.model)
+        for qi, (lo, hi, lo_band, hi_band, mid) in zip(q.tolist(), limits, strict=True):
+            s_lo = min(max((qi - lo) / (lo_band - lo), 0.0), 1.0)
+            a_lo = 0.5 * math.cos(math.pi * s_lo) + 0.5
+            s_hi = min(max((qi - hi_band) / (hi - hi_band), 0.0), 1.0)
+            a_hi = 0.5 * math.cos(math.pi * s_hi + math.pi) + 0.5
+            x = gain * (mid - qi)
+            lower.append(x - relax * (1.0 - a_lo) / a_lo if a_lo > BAND_EPS else -math.inf)
+            upper.append(x + relax * (1.0 - a_hi) / a_hi if a_hi > BAND_EPS else math.inf)
+            xdot.append(x)
+            activation.append(min(max((a_lo + a_hi) * phase, 0.0), 1.0))  # clip(A·a_p)
+            margin = min(margin, qi - lo, hi - qi)
+        task = hqp.Inequality.trusted(
+            J,
+            np.array(lower),
+            np.array(upper),
+            name=self.name,
+            reference=np.array(xdot),
+            activation=np.array(activation),
+            icat=self.icat,
         )
-        upper = np.where(
-            a_hi > BAND_EPS, xdot + relax * (1.0 - a_hi) / np.maximum(a_hi, BAND_EPS), np.inf
-        )
-        margin = float(np.min(np.minimum(q - lo, hi - q)))
-        return self._inequality(J, lower, upper, xdot, a_lo + a_hi, phase), margin
+        return task, margin
 
 
 class PreferredArmShape(UVMSTask):
@@ -110,9 +131,14 @@ class PreferredArmShape(UVMSTask):
 
     defaults = {"gain": 0.2, "q_pref": None}
 
+    def __init__(self, name, nv, **params):
+        super().__init__(name, nv, **params)
+        if self.q_pref is not None:
+            self.q_pref = np.asarray(self.q_pref, float)
+
     def evaluate(self, ctx, phase=1.0):
-        q_pref = ctx.model.q_pref if self.q_pref is None else np.asarray(self.q_pref, float)
+        q_pref = ctx.model.q_pref if self.q_pref is None else self.q_pref
         k = q_pref.size
         J = self._selection(0, k)
         err = q_pref - ctx.kin.q[:k]
-        return self._equality(J, self.gain * err, None, phase), math.sqrt(err @ err)
+        return self._equality(J, self.gain * err, None, phase), math.sqrt(err.dot(err))

@@ -21,9 +21,13 @@ class _TargetTask(UVMSTask):
 
     target: np.ndarray  # world point (m), set from the parameters by UVMSTask.__init__
 
+    def __init__(self, name, nv, **params):
+        super().__init__(name, nv, **params)
+        self._target_xy = (float(self.target[0]), float(self.target[1]))
+
     def _horizontal(self, ctx) -> tuple[float, float, float]:
         """``(d_x, d_y, ‖d‖)`` of ``d = P_h(target − p_v)`` (``d_z = 0``)."""
-        tx, ty = float(self.target[0]), float(self.target[1])
+        tx, ty = self._target_xy
         x, y = ctx.kin.wTv[:2, 3].tolist()
         dx, dy = tx - x, ty - y
         return dx, dy, math.sqrt(dx * dx + dy * dy)
@@ -51,12 +55,12 @@ class AlignmentToTarget(_TargetTask):
     }
 
     def evaluate(self, ctx, phase=1.0):
-        wRv = ctx.kin.wRv
         dx, dy, dist = self._horizontal(ctx)
         J = np.zeros((1, self.nv))
         if dist < DIRECTION_EPS:
             return self._inequality(J, None, None, 0.0, 0.0, phase), 0.0
-        ax, ay, az = wRv[:, 0].tolist()
+        r0, r1, r2 = ctx.kin.wRv.tolist()  # the rows of wRv (floats: no 3-vector numpy calls)
+        ax, ay, az = r0[0], r1[0], r2[0]
         bx, by = dx / dist, dy / dist
         # ρ = RVL(i_v, d̂) (hqp.rotations.reduced_versor_lemma)
         cx, cy, cz = -az * by, az * bx, ax * by - ay * bx
@@ -70,8 +74,11 @@ class AlignmentToTarget(_TargetTask):
         if theta > DIRECTION_EPS:
             nx, ny, nz = rho[0] / theta, rho[1] / theta, rho[2] / theta
             # rows (−n_z d_y, n_z d_x, 0)·wRv/‖d‖² and n·wRv, negated
-            J[0, self.n_arm : self.n_arm + 3] = (nz * dy * wRv[0] - nz * dx * wRv[1]) / dist**2
-            J[0, self.n_arm + 3 :] = -(nx * wRv[0] + ny * wRv[1] + nz * wRv[2])
+            d2 = dist**2
+            J[0, self.n_arm : self.n_arm + 3] = [
+                (nz * dy * r0[c] - nz * dx * r1[c]) / d2 for c in range(3)
+            ]
+            J[0, self.n_arm + 3 :] = [-(nx * r0[c] + ny * r1[c] + nz * r2[c]) for c in range(3)]
         push = self.bias * min(1.0, theta / self.bias_width) if self.bias else 0.0
         xdot = -(self.gain * theta + push)
         a = inc(self.theta_low, self.theta_high, 0.0, 1.0, theta)
@@ -92,8 +99,9 @@ class DistanceToTarget(_TargetTask):
         dx, dy, r = self._horizontal(ctx)
         J = np.zeros((1, self.nv))
         if r > DIRECTION_EPS:
-            wRv = ctx.kin.wRv
-            J[0, self.n_arm : self.n_arm + 3] = -((dx / r) * wRv[0] + (dy / r) * wRv[1])
+            r0, r1, _ = ctx.kin.wRv.tolist()
+            ux, uy = dx / r, dy / r
+            J[0, self.n_arm : self.n_arm + 3] = [-(ux * r0[c] + uy * r1[c]) for c in range(3)]
         xdot = self.gain * (self.r_goal - r)
         a = inc(self.r_max - self.delta, self.r_max, 0.0, 1.0, r)
         upper = banded_bound(xdot, a, self.gain * self.delta, "upper")

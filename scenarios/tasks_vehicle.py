@@ -75,6 +75,7 @@ class VehiclePosition(UVMSTask):
             )
         self.wTg = homogeneous(rot(*self.goal[3:]), self.goal[:3])
         self._goal_position = self.wTg[:3, 3].tolist()
+        self._wRg = self.wTg[:3, :3].copy()
         self._linear = self.components in ("both", "linear")
         self._angular = self.components in ("both", "angular")
 
@@ -82,25 +83,29 @@ class VehiclePosition(UVMSTask):
         kin = ctx.kin
         wRv = kin.wRv
         # CartError(wTg, wTv): ang = −ρ(wRg, wRv), lin = wp_g − wp_v
-        ang = [-r for r in versor_lemma_floats(self.wTg[:3, :3], wRv)]
+        ang = [-r for r in versor_lemma_floats(self._wRg, wRv)]
         x, y, z = kin.wTv[:3, 3].tolist()
         gx, gy, gz = self._goal_position
         lin = [gx - x, gy - y, gz - z]
         g = self.gain
-        xdot_lin = saturated([g * v for v in lin], self.saturation_linear)
-        xdot_ang = saturated([g * v for v in ang], self.saturation_angular)
         n = self.n_arm
-        rows = 3 * (self._linear + self._angular)
-        J = np.zeros((rows, self.nv))
-        if self._linear:
+        if self._linear and self._angular:
+            xdot = saturated([g * v for v in lin], self.saturation_linear) + saturated(
+                [g * v for v in ang], self.saturation_angular
+            )
+            J = np.zeros((6, self.nv))
             J[:3, n : n + 3] = wRv
-        if self._angular:
-            J[rows - 3 :, n + 3 :] = wRv
-        xdot = np.array(
-            (xdot_lin if self._linear else []) + (xdot_ang if self._angular else []), float
-        )
+            J[3:, n + 3 :] = wRv
+        elif self._linear:
+            xdot = saturated([g * v for v in lin], self.saturation_linear)
+            J = np.zeros((3, self.nv))
+            J[:, n : n + 3] = wRv
+        else:
+            xdot = saturated([g * v for v in ang], self.saturation_angular)
+            J = np.zeros((3, self.nv))
+            J[:, n + 3 :] = wRv
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
-        return self._equality(J, xdot, None, phase), error
+        return self._equality(J, np.array(xdot), None, phase), error
 
 
 def _altitude_row(ctx) -> np.ndarray:
