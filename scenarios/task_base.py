@@ -58,7 +58,7 @@ def banded_bound(reference: float, activation: float, relax: float, side: str) -
 def saturated(values: list[float], limit: float) -> list[float]:
     """:func:`hqp.rotations.saturate` on a list of floats: scaled by ``limit / max|xᵢ|`` when
     that maximum exceeds ``limit`` (the same operations, so the same numbers)."""
-    peak = max(abs(v) for v in values)
+    peak = max(map(abs, values))
     if peak > limit:
         scale = limit / peak
         return [v * scale for v in values]
@@ -160,7 +160,9 @@ class UVMSTask:
             b = xdot
         else:
             b = np.asarray(xdot, float).reshape(-1)
-        a = self._total_activation(activation, phase, J.shape[0])
+        a = None  # A = I at a_p = 1 (most equality tasks, most steps): hqp's shared ones
+        if activation is not None or phase != 1.0:
+            a = self._total_activation(activation, phase, J.shape[0])
         return hqp.Equality.trusted(J, b, name=self.name, activation=a, icat=self.icat)
 
     def _inequality(self, J, lower, upper, xdot, activation, phase):

@@ -62,10 +62,12 @@ class ToolPosition(UVMSTask):
         kin = ctx.kin
         wRv, vTt = kin.wRv, kin.vTt
         vRg = wRv.T @ self._wRg
-        ang = [-r for r in versor_lemma_floats(vRg, vTt[:3, :3])]
+        rx, ry, rz = versor_lemma_floats(vRg, vTt[:3, :3])
         lin = (wRv.T @ (self._goal_position - kin.wTv[:3, 3]) - vTt[:3, 3]).tolist()
         g, limit = self.gain, self.saturation
-        xdot = saturated([g * v for v in ang], limit) + saturated([g * v for v in lin], limit)
+        xdot = saturated([g * -rx, g * -ry, g * -rz], limit) + saturated(
+            [g * lin[0], g * lin[1], g * lin[2]], limit
+        )
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
         return self._equality(kin.tool_jacobian, np.array(xdot), None, phase), error
 

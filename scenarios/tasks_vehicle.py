@@ -83,25 +83,28 @@ class VehiclePosition(UVMSTask):
         kin = ctx.kin
         wRv = kin.wRv
         # CartError(wTg, wTv): ang = −ρ(wRg, wRv), lin = wp_g − wp_v
-        ang = [-r for r in versor_lemma_floats(self._wRg, wRv)]
+        rx, ry, rz = versor_lemma_floats(self._wRg, wRv)
         x, y, z = kin.wTv[:3, 3].tolist()
         gx, gy, gz = self._goal_position
         lin = [gx - x, gy - y, gz - z]
         g = self.gain
         n = self.n_arm
+        # (written out, no comprehensions: each is a function call at every step)
+        g_lin = [g * lin[0], g * lin[1], g * lin[2]]
+        g_ang = [g * -rx, g * -ry, g * -rz]
         if self._linear and self._angular:
-            xdot = saturated([g * v for v in lin], self.saturation_linear) + saturated(
-                [g * v for v in ang], self.saturation_angular
+            xdot = saturated(g_lin, self.saturation_linear) + saturated(
+                g_ang, self.saturation_angular
             )
             J = np.zeros((6, self.nv))
             J[:3, n : n + 3] = wRv
             J[3:, n + 3 :] = wRv
         elif self._linear:
-            xdot = saturated([g * v for v in lin], self.saturation_linear)
+            xdot = saturated(g_lin, self.saturation_linear)
             J = np.zeros((3, self.nv))
             J[:, n : n + 3] = wRv
         else:
-            xdot = saturated([g * v for v in ang], self.saturation_angular)
+            xdot = saturated(g_ang, self.saturation_angular)
             J = np.zeros((3, self.nv))
             J[:, n + 3 :] = wRv
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
