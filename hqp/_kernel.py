@@ -38,7 +38,8 @@ from ._active_set import (
     _rows_times,
     _tol,
 )
-from ._linalg import dropped_directions, min_norm_lstsq
+from ._closed_form import closed_form_step
+from ._warm_set import _warm_guess, closest_point, unique_optimum
 
 OK = 0
 #: A level's active set was not certified: ``status`` of that level is set to 0 (every level
@@ -76,24 +77,6 @@ def _lock(
             ng += 1
     Z, dropped = _restrict(J, pinned[:npin], Z, tols[0], tols[3])
     return Z, ng, dropped
-
-
-@njit(cache=True)
-def _warm_guess(
-    lo, up, kind, a, b, gidx, ng, glo, gup, side_store, gside_row, side, gs
-):  # pragma: no cover - compiled
-    """The previous step's working set, cleaned of sides that have no finite bound now."""
-    for i in range(a, b):
-        s = side_store[i]
-        if kind[i] != 2 or (s < 0 and not np.isfinite(lo[i])) or (s > 0 and not np.isfinite(up[i])):
-            s = 0
-        side[i - a] = s
-    for t in range(ng):
-        i = gidx[t]
-        s = gside_row[i]
-        if (s < 0 and not np.isfinite(glo[i])) or (s > 0 and not np.isfinite(gup[i])):
-            s = 0
-        gs[t] = s
 
 
 @njit(cache=True)
@@ -166,6 +149,10 @@ def _solve_level(
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
         )
+        if ok and mu == 0.0 and not final:  # a face of optima: the cold path picks the point
+            ok = unique_optimum(J, kind, a, b, side, Z, rank_tol) or closest_point(
+                J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx[:ng], gs, tols
+            )
     if not ok and allow_primal:
         done, z = _primal_active_set(
             J,
@@ -264,18 +251,21 @@ def row_kinds(lo, up, eq):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def solve(
-    J, lo, up, eq, ptr, mu, tols, active_tol, max_iter, side, gside, warm, x, w, status, dropped
-):  # pragma: no cover - compiled
-    """The cascade on the stacked rows; writes ``x``, the slacks ``w`` and ``status``; returns OK
-    or FALLBACK. With ``warm``, ``status`` holds the previous solve's statuses on entry: a level
-    that needed the active set then tries its kept working set before the closed form.
+    J, lo, up, eq, ptr, mu, tols, active_tol, max_iter, side, gside, warm, x, w, status, dropped,
+    mf, mi, use_memo,
+):  # pragma: no cover - compiled  # fmt: skip
+    """The cascade on the stacked rows; writes ``x``, the slacks ``w`` and ``status``; returns
+    ``(code, any level dropped a direction)``, code OK, FALLBACK or NOT_FINITE. With ``warm``,
+    ``status`` holds the previous solve's statuses on entry: a level that needed the active set
+    then tries its kept working set before the closed form. ``mf``/``mi`` are the closed-form
+    memo (:mod:`hqp._closed_form`), consulted when ``use_memo`` (always refreshed).
 
     ``eq[i]`` is 1 for an equality row (:func:`row_kinds` derives the kinds).
-    ``tols = (rank_tol, feasibility_tol, dual_tol, roundoff_tol)``; ``dropped`` (levels)
+    ``tols = (rank_tol, feasibility_tol, dual_tol, roundoff_tol, active_tol)``; ``dropped`` (levels)
     receives the directions each level dropped below ``rank_tol``; ``side`` (rows) and ``gside``
     (levels + 1 × rows) hold the active-set guesses, read when ``warm`` and always rewritten.
     """
-    rank_tol, feas_tol = tols[0], tols[1]
+    feas_tol = tols[1]
     M, n = J.shape
     L = ptr.size - 1
     kind = row_kinds(lo, up, eq)
@@ -304,23 +294,10 @@ def solve(
         cand = x.copy()
         Zc = Z
         closed_dropped = 0
-        if m_eq > 0:
-            rows = eq[:m_eq]
-            rhs = np.empty(m_eq)
-            for t in range(m_eq):
-                rhs[t] = lo[rows[t]] - _row_dot(J, rows[t], x)
-            norms = np.empty(m_eq)
-            for t in range(m_eq):
-                nrm = np.sqrt(np.sum(J[rows[t]] ** 2))
-                norms[t] = nrm if nrm > 0.0 else 1.0  # a zero row: nothing to decide
-            JZ = _rows_times(J, rows, Z)
-            u, Q, kq = min_norm_lstsq(JZ, rhs, mu_k, rank_tol, norms)
-            if kq < min(m_eq, Z.shape[1]):  # counted only if the closed form is kept
-                for t in range(m_eq):
-                    JZ[t] /= norms[t]
-                closed_dropped = dropped_directions(JZ, rank_tol, tols[3])
-            cand = x + Z @ u
-            Zc = Z @ np.ascontiguousarray(Q[:, kq:])
+        if m_eq > 0:  # its factors kept across solves (hqp/_closed_form.py)
+            cand, Zc, closed_dropped = closed_form_step(
+                J, lo, eq[:m_eq], x, Z, mu_k, tols, k, mf, mi, use_memo
+            )
         feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)
         for i in range(a, b):
             if feasible and kind[i] == 2:
@@ -362,7 +339,7 @@ def solve(
         )
         if not ok:
             status[k] = 0  # the level the caller reports as needing the fallback
-            return FALLBACK
+            return FALLBACK, False
         x[:] = y
         Z, ng, dropped[k] = _lock(
             J, lo, up, kind, a, b, x, Z, False, active_tol, tols, gidx, ng, glo, gup
@@ -396,12 +373,12 @@ def solve(
                 True,
             )
             if not ok:
-                return FALLBACK
+                return FALLBACK, False
             x[:] = y
     for i in range(n):
         if not np.isfinite(x[i]):
-            return NOT_FINITE
+            return NOT_FINITE, False
     for i in range(M):
         v = _row_dot(J, i, x)
         w[i] = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
-    return OK
+    return OK, dropped.any()

@@ -49,3 +49,33 @@ class Solution:
     def residuals(self) -> list[float]:
         """Per-level squared slack norms ``‖w_k‖²``."""
         return [float(w @ w) for w in self.slacks]
+
+    @classmethod
+    def kernel_answer(
+        cls,
+        x: np.ndarray,
+        slacks: list[np.ndarray],
+        status: list[str],
+        backend: str,
+        dropped: dict[int, int],
+        extras: dict,
+    ) -> Solution:
+        """The compiled cascade's answer (hqp/warm.py): no QP call, no fallback, no level times
+        or active sets (docs/performance.md). The same fields as :meth:`__init__` sets, set
+        directly: the dataclass ``__init__`` (eleven fields, three default factories) costs
+        ~1 µs, a fifth of a small solve's Python overhead."""
+        sol = cls.__new__(cls)
+        sol.__dict__.update(
+            x=x,
+            slacks=slacks,
+            status=status,
+            backend=backend,
+            solve_time=0.0,
+            qp_calls=0,
+            fallbacks={},
+            dropped=dropped,
+            level_times=[],
+            active_sets=[],
+            extras=extras,
+        )
+        return sol

@@ -66,6 +66,62 @@ def stack_rows(levels: Sequence[Level]):
     return J, lo, up, eq, np.array(ptr, dtype=np.int64)
 
 
+class _Structure:
+    """What one structure keeps between solves: its row kinds and level pointers, the kept
+    active-set guesses and statuses, and preallocated row buffers filled in place each solve."""
+
+    __slots__ = ("n", "eq", "ptr", "side", "gside", "status", "dropped", "slices", "names",
+                 "J", "lo", "up", "memo_f", "memo_i")  # fmt: skip
+
+    def __init__(self, levels: Sequence[Level], n: int):
+        from ._closed_form import memo_sizes  # numba: loaded with the kernel, not at import
+
+        _, _, _, eq, ptr = stack_rows(levels)
+        rows, L = int(ptr[-1]), ptr.size - 1
+        self.n = n
+        self.eq, self.ptr = eq, ptr
+        self.side = np.zeros(rows, dtype=np.int8)
+        self.gside = np.zeros((L + 1, rows), np.int8)
+        self.status = np.zeros(L, np.int8)
+        self.dropped = np.zeros(L, dtype=np.int64)
+        bounds = ptr.tolist()
+        self.slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        self.names: dict[bytes, tuple[str, ...]] = {}  # status codes → Solution.status
+        self.J = np.empty((rows, n))
+        self.lo = np.empty(rows)
+        self.up = np.empty(rows)
+        floats, ints = memo_sizes(rows, n, L)  # the kept closed-form factors (hqp/_closed_form)
+        self.memo_f = np.zeros(floats)
+        self.memo_i = np.zeros(ints, dtype=np.int64)
+
+    def memo_reuses(self) -> int:
+        """Level closed forms answered from kept factors so far (:mod:`hqp._closed_form`)."""
+        from ._closed_form import reuses
+
+        return reuses(self.memo_i, self.ptr.size - 1)
+
+    def status_names(self) -> list[str]:
+        codes = self.status.tobytes()
+        names = self.names.get(codes)
+        if names is None:
+            names = self.names[codes] = tuple(_STATUS[int(c)] for c in self.status)
+        return list(names)
+
+
+def structure_key(levels) -> tuple | None:
+    """The structure of a hierarchy given as a list (or tuple) of levels — per level, each
+    task's class and shape — or None when ``levels`` does not have that form (then
+    :func:`hierarchy.validate` decides). A key the cache holds was built from a validated
+    hierarchy: same task classes and shapes mean the same checks pass (Tasks validate their
+    arrays at construction), so a hit needs no re-validation."""
+    if levels.__class__ is not list and levels.__class__ is not tuple:
+        return None
+    try:
+        return tuple([tuple([(t.__class__, t.J.shape) for t in level]) for level in levels])
+    except (AttributeError, TypeError):  # a level that is a task, a non-task: validate names it
+        return None
+
+
 class KernelCascade:
     """Compiled cascade with warm start and reference fallback, for one :class:`CascadeQP`."""
 
@@ -76,68 +132,72 @@ class KernelCascade:
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
-        self._guesses: OrderedDict[tuple, tuple[np.ndarray, ...]] = OrderedDict()
-        self._bounds: dict[tuple, list[int]] = {}
+        self._structures: OrderedDict[tuple, _Structure] = OrderedDict()
         self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
         s = solver
-        self._tols = np.array([s.rank_tol, s.feasibility_tol, DUAL_TOL, s.numerics.roundoff_tol])
+        self._tols = np.array(  # the kernel's tolerances, by position (hqp/_kernel.py)
+            [s.rank_tol, s.feasibility_tol, DUAL_TOL, s.numerics.roundoff_tol, s.active_tol]
+        )
         self._active_tol = float(s.active_tol)
         self._damping = float(s.damping)
 
     def solve(self, levels: Sequence[Level]) -> Solution:
         start = time.perf_counter()
-        n = hierarchy.validate(levels)
-        tasks: list[Task] = []
-        sizes = []
-        for level in levels:
-            tasks.extend(level)
-            sizes.append(len(level))
-        # the structure: what the kept guesses (and the row flags ``eq``, ``ptr``) depend on
-        key = (n, tuple(sizes), tuple((t.J.shape[0], isinstance(t, Equality)) for t in tasks))
-        eq, ptr, side, gside, status, warm = self._structure(key, levels)
-        J = np.concatenate([t.J for t in tasks])
-        lo = np.concatenate([t.lower for t in tasks])
-        up = np.concatenate([t.upper for t in tasks])
-        x = np.empty(n)
+        key = structure_key(levels)
+        st = self._structures.get(key) if key is not None else None
+        if st is None:
+            st, key = self._new_structure(levels)
+            warm = False
+        else:
+            self._structures.move_to_end(key)
+            warm = self.warm_start
+        tasks = [t for level in levels for t in level]
+        J, lo, up = st.J, st.lo, st.up
+        np.concatenate([t.J for t in tasks], out=J)
+        np.concatenate([t.lower for t in tasks], out=lo)
+        np.concatenate([t.upper for t in tasks], out=up)
+        x = np.empty(st.n)
         w = np.empty(lo.size)
-        dropped = np.zeros(len(levels), dtype=np.int64)
-        error: Exception | None = None
         try:
-            code = self._kernel.solve(
-                J,
-                lo,
-                up,
-                eq,
-                ptr,
-                self._damping,
-                self._tols,
-                self._active_tol,
-                MAX_ACTIVE_SET_ITERATIONS,
-                side,
-                gside,
-                warm,
-                x,
-                w,
-                status,
-                dropped,
-            )
+            code, dropped = self._kernel.solve(
+                J, lo, up, st.eq, st.ptr, self._damping, self._tols, self._active_tol,
+                MAX_ACTIVE_SET_ITERATIONS, st.side, st.gside, warm, x, w, st.status, st.dropped,
+                st.memo_f, st.memo_i, self.warm_start,
+            )  # fmt: skip
         except Exception as exc:  # never let the fast path fail where the reference would not
-            code, error = -1, exc
+            reason = self._fallback_reason(-1, st.status, exc)
+            return self._fallback(levels, reason, start)
         if code != self._kernel.OK:
-            return self._fallback(levels, self._fallback_reason(code, status, error), start)
-        self.counts["kernel"] += 1
-        self.counts["warm"] += warm
-        bounds = self._bounds[key]
-        return Solution(
-            x=x,
-            slacks=[w[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)],
-            status=[_STATUS[int(c)] for c in status],
-            backend=self.reference.backend,
-            solve_time=time.perf_counter() - start,
-            qp_calls=0,
-            dropped={k: int(d) for k, d in enumerate(dropped) if d},
-            extras={"kernel": "numba", "warm": warm},
+            return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
+        counts = self.counts
+        counts["kernel"] += 1
+        counts["warm"] += warm
+        sol = Solution.kernel_answer(
+            x,
+            [w[s] for s in st.slices],
+            st.status_names(),
+            self.reference.backend,
+            {k: int(d) for k, d in enumerate(st.dropped.tolist()) if d} if dropped else {},
+            {"kernel": "numba", "warm": warm},
         )
+        sol.solve_time = time.perf_counter() - start
+        return sol
+
+    def memo_reuses(self) -> int:
+        """Level closed forms of the kept structures answered from kept factorizations."""
+        return sum(st.memo_reuses() for st in self._structures.values())
+
+    def _new_structure(self, levels: Sequence[Level]) -> tuple[_Structure, tuple]:
+        """Validate a hierarchy of a structure not kept (the public errors for bad input) and
+        keep its :class:`_Structure`, least recently used dropped first."""
+        n = hierarchy.validate(levels)
+        key = tuple(tuple((t.__class__, t.J.shape) for t in level) for level in levels)
+        st = self._structures.get(key)  # a hierarchy given as another kind of sequence
+        if st is None:
+            st = self._structures[key] = _Structure(levels, n)
+            if len(self._structures) > WARM_CACHE_SIZE:
+                self._structures.popitem(last=False)
+        return st, key
 
     def _fallback(self, levels, reason: tuple[int, str], start: float) -> Solution:
         """The reference's solve, its ``fallbacks`` naming the level the kernel gave up on."""
@@ -166,25 +226,3 @@ class KernelCascade:
         return level, (
             f"numba kernel: active set not certified within {MAX_ACTIVE_SET_ITERATIONS} updates"
         )
-
-    def _structure(self, key: tuple, levels: Sequence[Level]):
-        """``(eq, ptr, side, gside, status, warm)`` of this structure: the kept guesses
-        (``warm`` True) or, for a structure not seen (recently), fresh ones."""
-        entry = self._guesses.get(key)
-        if entry is not None:
-            self._guesses.move_to_end(key)
-            return (*entry, self.warm_start)
-        _, _, _, eq, ptr = stack_rows(levels)
-        entry = (
-            eq,
-            ptr,
-            np.zeros(eq.size, dtype=np.int8),
-            np.zeros((ptr.size, eq.size), np.int8),
-            np.zeros(ptr.size - 1, np.int8),
-        )
-        self._guesses[key] = entry
-        self._bounds[key] = ptr.tolist()
-        if len(self._guesses) > WARM_CACHE_SIZE:
-            old, _ = self._guesses.popitem(last=False)
-            del self._bounds[old]
-        return (*entry, False)
