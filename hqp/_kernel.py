@@ -101,9 +101,11 @@ def _solve_level(
     max_iter,
     final,
     allow_primal,
+    damped,
 ):  # pragma: no cover - compiled
     """Active-set path of one level: the warm working set if it is certified at once, else (if
     ``allow_primal``) the primal active set from ``z = 0``, whose answer is certified too.
+    ``damped``: the solver damps its equality levels (where the level stops then matters).
     Returns ``(ok, y)``."""
     rank_tol = tols[0]
     GZ = _rows_times(J, gidx[:ng], Z)
@@ -149,7 +151,7 @@ def _solve_level(
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
         )
-        if ok and mu == 0.0 and not final:  # a face of optima: the cold path picks the point
+        if ok and damped and mu == 0.0 and not final:  # a face of optima (hqp/_warm_set.py)
             ok = unique_optimum(J, kind, a, b, side, Z, rank_tol) or closest_point(
                 J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx[:ng], gs, tols
             )
@@ -336,6 +338,7 @@ def solve(
             max_iter,
             False,
             True,
+            mu > 0.0,
         )
         if not ok:
             status[k] = 0  # the level the caller reports as needing the fallback
@@ -371,6 +374,7 @@ def solve(
                 max_iter,
                 True,
                 True,
+                mu > 0.0,
             )
             if not ok:
                 return FALLBACK, False

@@ -6,9 +6,12 @@ A certified working set proves that its point is *an* optimum of the level. With
 strictly convex, so it is *the* optimum. A level without damping (``μ = 0``: inequality rows
 only, or an undamped solver) can have a whole face of optima; the cold path then stops at the
 point of that face the primal active set reaches from the level's start (the reference's
-closest-point step), and another working set certified on the same face can name another point
-— measured: 4.8e-7 in ``ẏ`` on a coordination stack whose inequality level has zero optimal
-slack. A warm answer of such a level is accepted when the face is a point
+closest-point step), and another working set certified on the same face can name another point.
+In an undamped solver that does not change the answer (every level locks the same optimal
+slacks wherever it stops, and the final minimum-norm stage is unique); in a damped one the
+levels below measure ``μ‖Δẏ‖²`` from that point — measured: 4.8e-7 in ``ẏ`` on a coordination
+stack whose inequality level has zero optimal slack. So in a damped solver a warm answer of
+such a level is accepted when the face is a point
 (:func:`unique_optimum`: the least-squares rows of its working set have full column rank in the
 locked nullspace ``Z`` — every other optimum ``y + Z d`` keeps the optimal slacks, hence
 ``J_S Z d = 0``) or when it is certified to be the face's point closest to the level's start
@@ -71,7 +74,8 @@ def closest_point(J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx, gs, tols):  # 
     ``z = Aᵀγ`` on the working set's rows ``A`` (least-squares rows ``J_i Z``, held locks
     ``G_t Z``), with ``γ_i ≤ 0`` on rows held at an upper bound with zero slack and on locks held
     at their upper side, ``γ_i ≥ 0`` at a lower one (rows with a non-zero optimal slack are
-    equalities of the face: any sign). Dependent rows (γ not unique) are not certified."""
+    equalities of the face: any sign, and a dependent one adds nothing). Dependent signed rows
+    (their γ not unique) are not certified."""
     r = Z.shape[1]
     feas_tol, dual_tol, active_tol = tols[1], tols[2], tols[4]
     rows = np.empty(b - a + gidx.size, dtype=np.int64)
@@ -95,8 +99,8 @@ def closest_point(J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx, gs, tols):  # 
             rows[p] = t
             sign[p] = -gs[t]
             p += 1
-    if p == 0 or p > r:
-        return p == 0 and np.abs(z).max() <= feas_tol  # nothing held: only the start itself
+    if p == 0:
+        return np.abs(z).max() <= feas_tol  # nothing held: only the start itself
     At = np.empty((r, p))
     for q in range(p):
         for c in range(r):
@@ -107,38 +111,50 @@ def closest_point(J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx, gs, tols):  # 
                 At[c, q] = s
             else:
                 At[c, q] = GZ[rows[q], c]
-    ok, g = _coefficients(At, z, tols[0], dual_tol)
-    if not ok:
-        return False
-    big = 1.0 + np.abs(g).max()
-    for j in range(p):
-        if g[j] * sign[j] < -dual_tol * big:
-            return False
-    return True
+    return _coefficients(At, z, sign[:p], tols[0], dual_tol)
 
 
 @njit(cache=True)
-def _coefficients(At, z, rank_tol, tol):  # pragma: no cover - compiled
-    """``(ok, γ)`` with ``Aᵀγ = z`` (Gram–Schmidt QR of the few columns of ``Aᵀ``, twice for
-    orthogonality); not ok when the columns are dependent (γ not unique) or ``z`` is not in
-    their span (residual above ``tol · (1 + |z|∞)``)."""
+def _coefficients(At, z, sign, rank_tol, tol):  # pragma: no cover - compiled
+    """Whether ``z = Aᵀγ`` with ``γ_j · sign_j ≥ 0`` (to ``tol``) on the signed columns:
+    Gram–Schmidt QR of the columns of ``Aᵀ`` (twice, for orthogonality), unsigned columns first
+    and skipped when dependent, a dependent signed column not certified (γ not unique), ``z``
+    in their span to ``tol · (1 + |z|∞)``."""
     r, p = At.shape
-    Q1 = At.copy()
+    Q1 = np.empty((r, p))
     R = np.zeros((p, p))
-    for j in range(p):
-        for _ in range(2):
-            for q in range(j):
-                d = 0.0
-                for c in range(r):
-                    d += Q1[c, q] * Q1[c, j]
-                R[q, j] += d
-                for c in range(r):
-                    Q1[c, j] -= d * Q1[c, q]
-        nrm = np.sqrt(np.sum(Q1[:, j] ** 2))
-        if nrm <= rank_tol * max(1.0, np.sqrt(np.sum(At[:, j] ** 2))):
-            return False, np.zeros(p)
-        R[j, j] = nrm
-        Q1[:, j] /= nrm
-    d = Q1.T @ z
-    res = z - Q1 @ d
-    return np.abs(res).max() <= tol * (1.0 + np.abs(z).max()), back_substitution(R, d, p)
+    order = np.empty(p, dtype=np.int64)
+    kept = 0
+    for signed in (False, True):
+        for j in range(p):
+            if (sign[j] != 0) != signed:
+                continue
+            v = At[:, j].copy()
+            R[:, kept] = 0.0
+            for _ in range(2):
+                for q in range(kept):
+                    d = 0.0
+                    for c in range(r):
+                        d += Q1[c, q] * v[c]
+                    R[q, kept] += d
+                    for c in range(r):
+                        v[c] -= d * Q1[c, q]
+            nrm = np.sqrt(np.sum(v**2))
+            if nrm <= rank_tol * max(1.0, np.sqrt(np.sum(At[:, j] ** 2))):
+                if signed:
+                    return False
+                continue
+            R[kept, kept] = nrm
+            Q1[:, kept] = v / nrm
+            order[kept] = j
+            kept += 1
+    Qk = np.ascontiguousarray(Q1[:, :kept])
+    d = Qk.T @ z
+    if np.abs(z - Qk @ d).max() > tol * (1.0 + np.abs(z).max()):
+        return False
+    g = back_substitution(R, d, kept)
+    big = 1.0 + np.abs(g).max()
+    for t in range(kept):
+        if g[t] * sign[order[t]] < -tol * big:
+            return False
+    return True

@@ -3,14 +3,18 @@
 ``CascadeQP(..., kernel="numba", warm_start=True)`` hands each solve to :class:`KernelCascade`
 (docs/performance.md):
 
-* the hierarchy is validated as on the reference path, then stacked once into one row block
-  ``J`` with bounds and a row kind (equality / ``l = u`` / inequality / free);
+* the hierarchy's *structure* (per level, each task's class and shape) is looked up in a cache;
+  only a structure not kept is validated (:func:`hierarchy.validate`, the reference path's
+  errors), since tasks guarantee their own arrays. Each kept structure owns row buffers ``J``,
+  bounds and row kinds (equality / ``l = u`` / inequality / free), filled in place per solve;
 * :func:`hqp._kernel.solve` runs the whole cascade (closed form, then the certified active set);
 * **warm start**: the active-set guesses a solve ends with are kept per *structure* (the number
   of variables, the rows per level and their kinds) and seed the next solve of that structure —
   a control loop solving the same hierarchy at every step, or the two hierarchies of a
   coordination step, each find their own. A guess only seeds the search: every answer is
-  certified by its KKT conditions, so a warm solve returns the cold solve's optimum;
+  certified by its KKT conditions, so a warm solve returns the cold solve's optimum. The
+  closed-form factorizations of levels whose rows (and entering nullspace) did not change are
+  kept too (:mod:`hqp._closed_form`, ``keep_factors``);
 * **fallback**: when the kernel cannot certify a level (or raises, or is not installed) the
   solve is redone by the reference numpy cascade on the chosen backend, so valid input never
   fails on the fast path either. ``Solution.extras["kernel"]`` says which path answered, and
@@ -132,6 +136,8 @@ class KernelCascade:
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
+        #: reuse the kept closed-form factorizations (hqp/_closed_form.py) with the warm start
+        self.keep_factors = warm_start
         self._structures: OrderedDict[tuple, _Structure] = OrderedDict()
         self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
         s = solver
@@ -162,7 +168,7 @@ class KernelCascade:
             code, dropped = self._kernel.solve(
                 J, lo, up, st.eq, st.ptr, self._damping, self._tols, self._active_tol,
                 MAX_ACTIVE_SET_ITERATIONS, st.side, st.gside, warm, x, w, st.status, st.dropped,
-                st.memo_f, st.memo_i, self.warm_start,
+                st.memo_f, st.memo_i, self.keep_factors,
             )  # fmt: skip
         except Exception as exc:  # never let the fast path fail where the reference would not
             reason = self._fallback_reason(-1, st.status, exc)
