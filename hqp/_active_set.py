@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _jit_cache
 from ._linalg import (
     back_substitution,
     dropped_directions,
@@ -389,3 +390,7 @@ def _primal_active_set(
             else:
                 gs[block_lock] = block_side
     return False, z
+
+
+# numba does not see changes in the other kernel files: hqp/_jit_cache.py
+_jit_cache.guard(_tol)

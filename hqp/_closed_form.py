@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _jit_cache
 from ._active_set import _row_dot, _rows_times
 from ._linalg import dropped_directions, forward_substitution_transposed, pivoted_qr
 
@@ -249,3 +250,7 @@ def reuses(mi: np.ndarray, levels: int) -> int:
     """Level steps a memo of ``levels`` levels answered from kept factors (tests, reports)."""
     info = mi[mi.size - levels * N_INTS :].reshape(levels, N_INTS)
     return int(info[:, HITS].sum())
+
+
+# numba does not see changes in the other kernel files: hqp/_jit_cache.py
+_jit_cache.guard(memo_sizes)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _jit_cache
 from ._active_set import (
     PROXIMAL_EPS,
     _certified,
@@ -386,3 +387,7 @@ def solve(
         v = _row_dot(J, i, x)
         w[i] = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
     return OK, dropped.any()
+
+
+# numba does not see changes in the other kernel files: hqp/_jit_cache.py
+_jit_cache.guard(_lock)

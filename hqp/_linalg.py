@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _jit_cache
+
 
 @njit(cache=True)
 def pivoted_qr(M, rank_tol):  # pragma: no cover - compiled
@@ -221,3 +223,7 @@ def back_substitution(R, c, k):  # pragma: no cover - compiled
             s -= R[i, j] * y[j]
         y[i] = s / R[i, i]
     return y
+
+
+# numba does not see changes in the other kernel files: hqp/_jit_cache.py
+_jit_cache.guard(pivoted_qr)

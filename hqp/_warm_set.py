@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _jit_cache
 from ._active_set import _rows_times
 from ._linalg import back_substitution, pivoted_qr
 
@@ -158,3 +159,7 @@ def _coefficients(At, z, sign, rank_tol, tol):  # pragma: no cover - compiled
         if g[t] * sign[order[t]] < -tol * big:
             return False
     return True
+
+
+# numba does not see changes in the other kernel files: hqp/_jit_cache.py
+_jit_cache.guard(_warm_guess)
