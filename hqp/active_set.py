@@ -185,7 +185,14 @@ def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num
     if Y.shape[1] == 0:
         return v
     u = graded_lstsq(p.E @ Y, p.f - p.E @ v, num.lstsq_rcond, float(np.linalg.norm(p.E)))
-    return v + Y @ u
+    target = v + Y @ u
+    if W.size:
+        # ``M_W Y`` is round-off, ``eps`` per entry of the dense basis ``Y``: a step 1e8 long
+        # along one light slack leaked 1e-8 into every working row, and the held rows (the
+        # higher levels' locks) drifted off their bounds by that much. One step of iterative
+        # refinement puts them back to the round-off of their own terms.
+        target = target + np.linalg.lstsq(MW, beta - MW @ target, rcond=None)[0]
+    return target
 
 
 def polish(p: LsiProblem, v: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarray, bool]:
@@ -323,7 +330,11 @@ def _ratio_test(p: LsiProblem, v, step, W, num) -> tuple[float, int | None]:
     y, dy = p.M @ v, p.M @ step
     free = np.ones(p.M.shape[0], dtype=bool)
     free[W] = False
-    moving = free & (np.abs(dy) > num.lstsq_rcond * np.linalg.norm(step))
+    # A row is moved by the step unless its change is round-off of its *own* terms: a step
+    # 1e8 long in a light slack (weight 1e-10 of its level's heaviest row) leaves the rows
+    # that do not contain that slack moving by 1e-8, which is real — judged against ‖step‖,
+    # they went unchecked and the higher levels' locks were stepped through (fuzz `scaled`).
+    moving = free & (np.abs(dy) > num.lstsq_rcond * (np.abs(p.M) @ np.abs(step)))
     alpha, blocking = 1.0, None
     with np.errstate(invalid="ignore", divide="ignore"):
         room = np.where(dy > 0, p.up - y, p.lo - y) / dy

@@ -42,6 +42,7 @@ from .cascade_run import _Run
 from .errors import BackendError, ConfigurationError
 from .hierarchy import Level
 from .numerics import DEFAULT_NUMERICS, CascadeNumerics
+from .refine import refine
 from .solution import Solution
 
 # Module-level names of the default tolerances, kept for readers of older code.
@@ -159,7 +160,9 @@ class CascadeQP:
             status.append(run.solve_level(k, level))
             level_times.append(time.perf_counter() - t0)
         run.minimise_norm(len(stacked) + 1)
-        x = run.x
+        # Exact residuals, one more solve of the answer's own structure (docs/numerics.md §2
+        # step 10); a damped level is not a least-squares optimum, so nothing to refine there.
+        x = run.x if self.damping > 0 else refine(stacked, run.x, self.numerics)
         return Solution(
             x=x,
             slacks=[s.residual(x) for s in stacked],

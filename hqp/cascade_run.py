@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import active_set
 from .active_set import LsiProblem, graded_lstsq, row_norms
 from .hierarchy import StackedLevel
 from .level_qp import solve_level_qp
+from .min_change import minimum_change
 from .tasks import interval_residual
 
 #: A level QP whose answer leaves less than this fraction of its starting residual is posed
@@ -118,32 +118,43 @@ class _Run:
         """Level QP in ``v = (u, s)`` (module docstring of hqp.level_qp); False if no freedom.
 
         When the answer cancels most of the level's starting residual (by more than
-        ``REFINE_RATIO``), the QP is posed again around the new point and solved once more
+        ``REFINE_RATIO``), the QP is posed again around the answer and solved once more
         (iterative refinement): the certificate of the first round is relative to the large
         starting residual, the second round's to the small final one.
+
+        Every step of the level (both rounds and the minimum change) is accumulated in the
+        coordinates ``v`` of the problem posed at the level's start, and ``ẏ`` is formed once,
+        at the end. An intermediate answer may lie far out along a direction the rows barely
+        see (``‖ẏ‖`` 1e5 → 4e8 on a near-singular stack, before the minimum change brings it
+        back): forming ``ẏ`` there rounds it by ``eps · 4e8`` in *every* direction, and the
+        higher levels' locks came out violated by 1e-7 (docs/numerics.md, §2 step 6). In
+        ``v`` the same excursion costs ``eps · ‖u‖`` along directions the rows see with
+        weight ``σ · (1/σ) = 1``.
         """
         Zr = self._relevant_basis(k, rows)
         if Zr.shape[1] == 0:  # nothing this level can move: no QP with no variables
             return False
         T, inv_sigma = self._scaled_basis(Zr, rows)
-        x_start = self.x
         damped = self._damped(rows)
+        base, v0 = self._pose(T, inv_sigma, rows)
+        problem, start, v = base, v0, np.zeros_like(v0)
         reasons = []
         for _ in range(2):
-            problem, v0 = self._pose(T, inv_sigma, rows)
-            answer = solve_level_qp(problem, v0, self.solver, k)
+            answer = solve_level_qp(problem, start, self.solver, k)
             self.qp_calls += answer.qp_calls
             if answer.fallback:
                 reasons.append(answer.fallback)
-            self.x = self.x + T @ answer.v[: T.shape[1]]
-            start = float(np.linalg.norm(problem.f))
+            v = v + answer.v
+            start_residual = float(np.linalg.norm(problem.f))
             left = float(np.linalg.norm(problem.E @ answer.v - problem.f))
-            if damped or not left < REFINE_RATIO * start:
+            if damped or not left < REFINE_RATIO * start_residual:
                 break
+            problem, start = _shifted(base, v), np.zeros_like(v)
         if not damped:  # a damped level's optimum is unique: nothing to choose
-            reason = self._min_change(k, T, inv_sigma, rows, x_start)
+            v, reason = minimum_change(base, inv_sigma, v, self.num)
             if reason:
                 reasons.append(reason)
+        self.x = self.x + T @ v[: T.shape[1]]
         if reasons:
             self.fallbacks[k - 1] = "; ".join(reasons)
         return True
@@ -151,46 +162,6 @@ class _Run:
     def _damped(self, rows: _UnitRows) -> bool:
         """Is the level damped? Those with equality rows, when ``damping > 0`` (docs/cascade.md)."""
         return self.solver.damping > 0 and rows.E.shape[0] > 0
-
-    def _min_change(self, k, T, inv_sigma, rows, x_start) -> str | None:
-        """Move to the point of the level's optimal face closest to ``x_start`` (min ‖Δẏ‖).
-
-        A level whose optimum is not unique (inequalities met, or rows that leave directions
-        free) may end anywhere on its optimal face; the backend and the active set end at a
-        *basic* point of the scaled coordinates ``u``, which moves ``ẏ`` by ``1/σ`` along
-        directions a near-singular row barely sees. Those excursions (‖ẏ‖ 1e8 … 1e14) make every
-        relative tolerance of the lower levels too coarse. The optimal face is the feasible set
-        with ``E v`` fixed at its optimal value (the objective ½‖E v − f‖² is strictly convex in
-        ``E v``); on it ``min ‖Δẏ‖² = ‖V ᵀZrᵀ(ẏ − x_start) + Σ⁻¹u‖²`` is again an LSI problem,
-        solved by hqp's active set from the optimum itself (feasible by construction).
-        """
-        problem, v_opt = self._pose(T, inv_sigma, rows)
-        r = T.shape[1]
-        if r == 0:
-            return None
-        norms = row_norms(problem.E)
-        keep = norms > 0
-        E_unit = problem.E[keep] / norms[keep, None]
-        e_opt = E_unit @ v_opt
-        W = T * inv_sigma**-1.0  # Zr V: orthonormal columns
-        objective = np.hstack([np.diag(inv_sigma), np.zeros((r, v_opt.size - r))])
-        face = LsiProblem(
-            objective,
-            -(W.T @ (self.x - x_start)),
-            np.vstack([problem.M, E_unit]),
-            np.concatenate([problem.lo, e_opt]),
-            np.concatenate([problem.up, e_opt]),
-            problem.offset,
-        )
-        v, ok = active_set.solve(face, v_opt, self.num)
-        if not ok:
-            return "minimum-change step not certified: the level optimum kept"
-        # The active set's last point depends on its path (v + α·step), hence on the last bits of
-        # the backend's answer; solved again on the active set it found, it does not.
-        exact, ok = active_set.polish(face, v, self.num)
-        v = exact if ok else v
-        self.x = self.x + T @ v[:r]
-        return None
 
     def _pose(self, T: np.ndarray, inv_sigma: np.ndarray, rows: _UnitRows):
         """The level's :class:`LsiProblem` around the current ``x`` and its feasible start."""
@@ -331,6 +302,20 @@ class _UnitRows:
         self.c_norm = norms[ineq]
         self.c_lo = level.lower[ineq] / norms[ineq]
         self.c_up = level.upper[ineq] / norms[ineq]
+
+
+def _shifted(p: LsiProblem, v: np.ndarray) -> LsiProblem:
+    """``p`` posed again around its point ``v`` (variable ``Δv = v' − v``), bounds widened to
+    hold ``Δv = 0`` (``v`` is feasible to within the tolerance; the round-off stays allowed)."""
+    y = p.M @ v
+    return LsiProblem(
+        p.E,
+        p.f - p.E @ v,
+        p.M,
+        np.minimum(p.lo - y, 0.0),
+        np.maximum(p.up - y, 0.0),
+        p.offset + float(np.linalg.norm(v)),
+    )
 
 
 def _norm(v: np.ndarray) -> float:

@@ -74,14 +74,31 @@ KNOWN_RARE_FAILURES = {"scaled", "near-singular"}
 @given(seed=seeds)
 def test_every_backend_meets_the_reference_on_every_level(name, seed):
     levels = F.case(name, seed)
-    ref = lexref.solve(F.to_bounds(levels, F.n_vars(levels)))
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    ref = lexref.solve(bounds)
     assume(ref.certified)
     for backend, sol in _solve_all(levels).items():
         k = F.first_wrong_level(sol.residuals, ref.residuals)
+        if k is not None:
+            ref = _settled_in_50_digits(bounds, ref)
+            k = F.first_wrong_level(sol.residuals, ref.residuals)
         assert k is None, (
             f"{name}/{seed} on {backend}: level {k} ‖w‖² = {sol.residuals[k]!r}, "
             f"reference {ref.residuals[k]!r} (status {sol.status}, fallbacks {sol.fallbacks})"
         )
+
+
+def _settled_in_50_digits(bounds, ref):
+    """Where hqp and the double-precision reference disagree, the 50-digit check settles it
+    (tests/lexmp.py: the reference's structure solved and KKT-certified in 50 digits; on
+    near-singular stacks the reference itself is 1e-8 … 6e-8 off the exact optimum,
+    docs/numerics.md §6). Without mpmath, or if it does not certify, the reference stands."""
+    try:
+        import lexmp
+    except ImportError:
+        return ref
+    exact = lexmp.solve(bounds)
+    return exact if exact.certified else ref
 
 
 @settings(SETTINGS, max_examples=15)

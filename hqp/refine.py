@@ -1,0 +1,190 @@
+"""Lexicographic iterative refinement of the cascade's answer (docs/numerics.md, §2 step 10).
+
+A near-singular stack fixes ``ẏ`` along a direction its rows barely see (``σ`` = 1e-6) only
+through those rows' residuals; computed in double precision at ``‖ẏ‖`` = 1e6 they carry
+round-off ``eps · ‖ẏ‖ ≈ 1e-9``, which leaves ``ẏ`` free by ``1e-9 / σ`` = 1e-3 along that
+direction, and a lower level that sees it strongly is then off by 1e-7 relative (fuzz class
+``near-singular``; a 50-digit solve of the same stack puts both hqp and the independent
+reference outside 1e-8 there). The *representation* of ``ẏ`` in double is not the limit —
+rounding the exact optimum changes every residual by round-off only — the *computed residuals*
+are.
+
+So once the cascade has found its answer, its structure is read off: every inequality row held
+at a bound (within round-off), and per level the least-squares rows (equality rows and rows
+left with a slack, at their target). Their residuals are computed **exactly rounded**
+(error-free products by Dekker's splitting, summed by :func:`math.fsum`), and the same
+lexicographic equality problem is solved once more for the correction, in double precision —
+classical mixed-precision iterative refinement: the correction is small, so its own round-off
+is small, and the accuracy is that of the residuals. The refined point is kept only if no
+inequality row it does not hold becomes violated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .active_set import graded_lstsq, row_norms
+from .hierarchy import StackedLevel
+from .numerics import CascadeNumerics
+from .tasks import interval_residual
+
+_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting of a double into two 26-bit halves
+#: Entries beyond this overflow Dekker's splitting; such rows keep the plain residual.
+_SPLIT_LIMIT = 1e150
+
+
+def exact_residuals(A: np.ndarray, x: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``A x − b``, each entry correctly rounded (plain arithmetic if an entry is huge)."""
+    if A.size == 0:
+        return -b.astype(float)
+    if np.abs(A).max() > _SPLIT_LIMIT or np.abs(x).max(initial=0.0) > _SPLIT_LIMIT:
+        return A @ x - b
+    P = A * x[None, :]
+    a_hi, a_lo = _split(A)
+    x_hi, x_lo = _split(x)
+    err = ((a_hi * x_hi[None, :] - P) + a_hi * x_lo[None, :] + a_lo * x_hi[None, :]) + (
+        a_lo * x_lo[None, :]
+    )
+    return np.array(
+        [math.fsum([*P[i], *err[i], -float(b[i])]) for i in range(A.shape[0])], dtype=float
+    )
+
+
+def _split(a: np.ndarray):
+    c = _SPLIT * a
+    hi = c - (c - a)
+    return hi, a - hi
+
+
+class _Structure:
+    """The cascade's answer read as a lexicographic equality problem (unit rows)."""
+
+    def __init__(self, levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics):
+        n = x.size
+        scale = float(np.linalg.norm(x))
+        held, held_t, held_n = [np.zeros((0, n))], [np.zeros(0)], [np.zeros(0)]
+        self.met: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.ls: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for level in levels:
+            J, lo, up = level.J, level.lower, level.upper
+            norms = row_norms(J)
+            use = norms > 0
+            eq = (level.is_equality | (lo == up)) & use
+            ineq = ~eq & use & (np.isfinite(lo) | np.isfinite(up))
+            y = J @ x
+            w = interval_residual(y, lo, up) / np.where(use, norms, 1.0)
+            slack = ineq & (np.abs(w) > num.active_tol * scale)
+            with np.errstate(invalid="ignore"):
+                at_lo = ineq & ~slack & (np.abs(y - lo) <= num.feasibility_tol * scale * norms)
+                at_up = ineq & ~slack & (np.abs(y - up) <= num.feasibility_tol * scale * norms)
+            target = np.where(eq, lo, np.where(w < 0, lo, up))
+            ls = eq | slack
+            self.ls.append((J[ls], target[ls], norms[ls]))
+            for side, bound in ((at_lo, lo), (at_up, up)):
+                held.append(J[side])
+                held_t.append(bound[side])
+                held_n.append(norms[side])
+            met = ineq & ~slack  # held or free: rows the answer meets
+            self.met.append((J[met], lo[met], up[met]))
+        # Held rows keep their own entries: the residual is that of the row as given (its unit
+        # version, rounded, is another row; at σ = 1e-9 that moved a level by 1e-8).
+        self.H, self.h, self.h_norm = (
+            np.vstack(held),
+            np.concatenate(held_t),
+            np.concatenate(held_n),
+        )
+
+
+#: Refinement steps: the first brings the residuals to the accuracy of their exact
+#: evaluation, a second catches what the first step's own rounding left (it moved ẏ by 1e-7
+#: where the first moved it by 5 on fuzz case ``near-singular`` 77000309); none is needed after.
+REFINEMENT_STEPS = 2
+
+
+def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+    """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement."""
+    if x.size == 0 or not np.all(np.isfinite(x)):
+        return x
+    for _ in range(REFINEMENT_STEPS):
+        refined = _refine_once(levels, x, num)
+        if refined is x:
+            break
+        x = refined
+    return x
+
+
+def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+    """One step of lexicographic iterative refinement (module docstring); ``x`` if refused."""
+    s = _Structure(levels, x, num)
+    n = x.size
+    H = s.H / s.h_norm[:, None]
+    r_h = -exact_residuals(s.H, x, s.h) / s.h_norm if H.shape[0] else np.zeros(0)
+    delta, Z = _held_step(H, r_h, n, num)
+    for J, target, norms in s.ls:
+        if J.shape[0] == 0 or Z.shape[1] == 0:
+            continue
+        A = J / norms[:, None]
+        r = -exact_residuals(J, x, target) / norms - A @ delta
+        U, sv, Vt = np.linalg.svd(A @ Z, full_matrices=True)
+        rank = _rank(sv, num)
+        if rank == 0:
+            continue
+        if rank == A.shape[0]:
+            t = U[:, :rank].T @ r
+        else:
+            t = graded_lstsq(norms[:, None] * U[:, :rank], norms * r, num.lstsq_rcond)
+        delta = delta + Z @ (Vt[:rank].T @ (t / sv[:rank]))
+        Z = Z @ Vt[rank:].T
+    if Z.shape[1]:  # the final stage: minimum norm along what no level fixes
+        delta = delta - Z @ (Z.T @ (x + delta))
+    candidate = x + delta
+    if not np.linalg.norm(delta) <= np.linalg.norm(x):
+        # A correction larger than the answer is not a refinement: the structure read off is
+        # not the answer's (a level's rows nearly inside the held rows' span, σ just above
+        # rank_tol, turned a residual of 1e-16 into a step of 6e4; near-singular 77000666).
+        return x
+    if not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x):
+        # A correction within the last places of ẏ cannot improve it, only round it again: a
+        # row of norm 1e6 at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place, and such a
+        # correction put a met row on the wrong side of its bound (``scaled`` 77000466).
+        return x
+    return candidate if _meets_what_x_met(s, x, candidate, num) else x
+
+
+def _held_step(H, r_h, n, num):
+    if H.shape[0] == 0:
+        return np.zeros(n), np.eye(n)
+    U, sv, Vt = np.linalg.svd(H, full_matrices=True)
+    rank = _rank(sv, num)
+    step = Vt[:rank].T @ ((U[:, :rank].T @ r_h) / sv[:rank]) if rank else np.zeros(n)
+    return step, Vt[rank:].T
+
+
+def _rank(sv: np.ndarray, num: CascadeNumerics) -> int:
+    """Numerical rank of projected unit rows, decided as the cascade decides it."""
+    if sv.size == 0:
+        return 0
+    return int((sv > num.rank_tol * max(1.0, float(sv[0]))).sum())
+
+
+def _meets_what_x_met(s: _Structure, x, candidate, num: CascadeNumerics) -> bool:
+    """No inequality row that ``x`` meets (held or free) leaves its bounds at ``candidate`` by
+    more than it did at ``x`` or than ``feasibility_tol · ‖ẏ‖`` (unit rows, exact residuals)."""
+    tol = num.feasibility_tol * float(np.linalg.norm(candidate))
+    for J, lo, up in s.met:
+        if J.shape[0] == 0:
+            continue
+        zero = np.zeros(J.shape[0])
+        norms = row_norms(J)
+        before = _violation(exact_residuals(J, x, zero), lo, up) / norms
+        after = _violation(exact_residuals(J, candidate, zero), lo, up) / norms
+        if np.any(after > np.maximum(before, tol)):
+            return False
+    return True
+
+
+def _violation(y, lo, up):
+    with np.errstate(invalid="ignore"):
+        return np.maximum(np.maximum(lo - y, y - up), 0.0)

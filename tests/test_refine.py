@@ -1,0 +1,88 @@
+"""The last wrong levels of the fuzz classes ``scaled`` and ``near-singular`` (docs/numerics.md §6).
+
+Each cause found has its fuzz case here, judged against the independent references: the strict
+lexicographic solver ``lexref`` and, where double precision cannot settle a level, its 50-digit
+check ``lexmp`` (mpmath).
+"""
+
+from __future__ import annotations
+
+import warnings
+from fractions import Fraction
+
+import fuzz_cases as F
+import lexref
+import numpy as np
+import pytest
+
+import hqp
+import hqp.cascade
+from hqp.backends import PREFERRED_BACKENDS
+from hqp.refine import exact_residuals
+
+BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
+
+
+def _solve(name, seed, backend="quadprog"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return hqp.CascadeQP(backend).solve(F.to_hqp(F.case(name, seed)))
+
+
+def _bounds(name, seed):
+    levels = F.case(name, seed)
+    return F.to_bounds(levels, F.n_vars(levels))
+
+
+def test_exact_residuals_are_correctly_rounded():
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((6, 9)) * 10 ** rng.uniform(-6, 6, (6, 1))
+    x = rng.standard_normal(9) * 1e6
+    b = A @ x  # cancels to round-off: plain arithmetic keeps no correct digit
+    got = exact_residuals(A, x, b)
+    for i in range(6):
+        products = (Fraction(a) * Fraction(v) for a, v in zip(A[i], x, strict=True))
+        exact = sum(products) - Fraction(b[i])
+        assert got[i] == float(exact)
+    plain = A @ x - b
+    assert np.any(plain != got)  # the criterion can fail: plain arithmetic is not exact
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize(
+    "name, seed",
+    [
+        # an answer 4e8 out along a weak direction, ẏ formed there: locks broken by 1e-7
+        ("near-singular", 7000045),
+        # a step 1e8 long in a light slack leaked into the held rows (active set)
+        ("scaled", 77000317),
+        # the minimum-change step not certified: the far-out optimum kept (‖ẏ‖ 6e8)
+        ("near-singular", 77000347),
+        # proxqp: "minimum-change step not certified" (level 1: 1.5e-8, exact ~0)
+        ("near-singular", 20),
+    ],
+)
+def test_fuzz_cases_of_each_cause_meet_the_reference_on_every_level(name, seed, backend):
+    ref = lexref.solve(_bounds(name, seed))
+    assert ref.certified
+    sol = _solve(name, seed, backend)
+    assert F.first_wrong_level(sol.residuals, ref.residuals) is None
+
+
+@pytest.mark.parametrize("seed", [77000312, 77000309])
+def test_refinement_puts_near_singular_levels_on_their_50_digit_optimum(seed, monkeypatch):
+    """Round-off of the locks' residuals (eps · ‖ẏ‖ at ‖ẏ‖ = 1e6 … 6e7) leaves ẏ free along a
+    direction they see with σ ≈ 1e-6: a lower level then comes out 1e-7 too low. The exact
+    optimum (50 digits, KKT-certified) is met once the answer is refined; the reference, in
+    double precision, is itself 1e-8 … 5e-8 away from it on these cases."""
+    lexmp = pytest.importorskip("lexmp")
+    bounds = _bounds("near-singular", seed)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    for backend in BACKENDS:
+        sol = _solve("near-singular", seed, backend)
+        assert F.first_wrong_level(sol.residuals, exact.residuals) is None, backend
+    # The criterion can fail: without the refinement the same cascade misses the optimum.
+    monkeypatch.setattr(hqp.cascade, "refine", lambda levels, x, num: x)
+    unrefined = _solve("near-singular", seed)
+    assert F.first_wrong_level(unrefined.residuals, exact.residuals) is not None
