@@ -19,6 +19,9 @@ How the locks are kept exact and rank-safe (the level loop is :class:`hqp.cascad
   uncertified answer is replaced by hqp's own active-set solve, then by other backends, and
   the :class:`Solution` records it in ``fallbacks`` (:mod:`hqp.level_qp`). Valid input never
   raises.
+* **Refinement.** The answer's own structure is solved once more for a correction with
+  exactly rounded residuals (:mod:`hqp.refine`): near-singular stacks no longer lose 1e-7 of a
+  level to the round-off of their locks.
 
 Every tolerance is a field of :class:`hqp.CascadeNumerics`, passed per solver.
 """

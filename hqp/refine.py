@@ -59,42 +59,42 @@ def _split(a: np.ndarray):
 
 
 class _Structure:
-    """The cascade's answer read as a lexicographic equality problem (unit rows)."""
+    """The cascade's answer read as a lexicographic equality problem (every level's rows
+    classified at once, then split by level)."""
 
     def __init__(self, levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics):
-        n = x.size
+        J = np.vstack([level.J for level in levels])
+        lo = np.concatenate([level.lower for level in levels])
+        up = np.concatenate([level.upper for level in levels])
+        is_eq = np.concatenate([level.is_equality for level in levels])
+        cuts = np.cumsum([level.J.shape[0] for level in levels])[:-1]
         scale = float(np.linalg.norm(x))
-        held, held_t, held_n = [np.zeros((0, n))], [np.zeros(0)], [np.zeros(0)]
-        self.met: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self.ls: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        for level in levels:
-            J, lo, up = level.J, level.lower, level.upper
-            norms = row_norms(J)
-            use = norms > 0
-            eq = (level.is_equality | (lo == up)) & use
-            ineq = ~eq & use & (np.isfinite(lo) | np.isfinite(up))
-            y = J @ x
-            w = interval_residual(y, lo, up) / np.where(use, norms, 1.0)
-            slack = ineq & (np.abs(w) > num.active_tol * scale)
-            with np.errstate(invalid="ignore"):
-                at_lo = ineq & ~slack & (np.abs(y - lo) <= num.feasibility_tol * scale * norms)
-                at_up = ineq & ~slack & (np.abs(y - up) <= num.feasibility_tol * scale * norms)
-            target = np.where(eq, lo, np.where(w < 0, lo, up))
-            ls = eq | slack
-            self.ls.append((J[ls], target[ls], norms[ls]))
-            for side, bound in ((at_lo, lo), (at_up, up)):
-                held.append(J[side])
-                held_t.append(bound[side])
-                held_n.append(norms[side])
-            met = ineq & ~slack  # held or free: rows the answer meets
-            self.met.append((J[met], lo[met], up[met]))
+        norms = row_norms(J)
+        use = norms > 0
+        eq = (is_eq | (lo == up)) & use
+        ineq = ~eq & use & (np.isfinite(lo) | np.isfinite(up))
+        y = J @ x
+        w = interval_residual(y, lo, up) / np.where(use, norms, 1.0)
+        slack = ineq & (np.abs(w) > num.active_tol * scale)
+        near = num.feasibility_tol * scale * norms
+        with np.errstate(invalid="ignore"):
+            at_lo = ineq & ~slack & (np.abs(y - lo) <= near)
+            at_up = ineq & ~slack & (np.abs(y - up) <= near) & ~at_lo
+        target = np.where(eq, lo, np.where(w < 0, lo, up))
+        ls = eq | slack
+        self.ls = [
+            (Jk[k], tk[k], nk[k])
+            for Jk, tk, nk, k in zip(
+                np.split(J, cuts), np.split(target, cuts), np.split(norms, cuts),
+                np.split(ls, cuts), strict=True,
+            )
+        ]  # fmt: skip
+        met = ineq & ~slack  # held or free: rows the answer meets
+        self.met = (J[met], lo[met], up[met])
         # Held rows keep their own entries: the residual is that of the row as given (its unit
         # version, rounded, is another row; at σ = 1e-9 that moved a level by 1e-8).
-        self.H, self.h, self.h_norm = (
-            np.vstack(held),
-            np.concatenate(held_t),
-            np.concatenate(held_n),
-        )
+        held = at_lo | at_up
+        self.H, self.h, self.h_norm = J[held], np.where(at_lo, lo, up)[held], norms[held]
 
 
 #: Refinement steps: the first brings the residuals to the accuracy of their exact
@@ -105,7 +105,7 @@ REFINEMENT_STEPS = 2
 
 def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
     """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement."""
-    if x.size == 0 or not np.all(np.isfinite(x)):
+    if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
     for _ in range(REFINEMENT_STEPS):
         refined = _refine_once(levels, x, num)
@@ -173,16 +173,14 @@ def _meets_what_x_met(s: _Structure, x, candidate, num: CascadeNumerics) -> bool
     """No inequality row that ``x`` meets (held or free) leaves its bounds at ``candidate`` by
     more than it did at ``x`` or than ``feasibility_tol · ‖ẏ‖`` (unit rows, exact residuals)."""
     tol = num.feasibility_tol * float(np.linalg.norm(candidate))
-    for J, lo, up in s.met:
-        if J.shape[0] == 0:
-            continue
-        zero = np.zeros(J.shape[0])
-        norms = row_norms(J)
-        before = _violation(exact_residuals(J, x, zero), lo, up) / norms
-        after = _violation(exact_residuals(J, candidate, zero), lo, up) / norms
-        if np.any(after > np.maximum(before, tol)):
-            return False
-    return True
+    J, lo, up = s.met
+    if J.shape[0] == 0:
+        return True
+    zero = np.zeros(J.shape[0])
+    norms = row_norms(J)
+    before = _violation(exact_residuals(J, x, zero), lo, up) / norms
+    after = _violation(exact_residuals(J, candidate, zero), lo, up) / norms
+    return not bool(np.any(after > np.maximum(before, tol)))
 
 
 def _violation(y, lo, up):

@@ -49,10 +49,12 @@ def _solve_all(levels):
 
 
 #: Classes where the fuzz benchmark still measures rare wrong levels (docs/numerics.md, §6:
-#: about 1 case in 100 of these classes, where hqp meets the higher levels to ~1e-13 instead of
-#: the reference's ~1e-20 — both within the criterion — and the first level judged wrong is
-#: *lower* than the reference's). Their examples run and are reported (all pass on the fixed
-#: seeds today), but a failure on fresh seeds does not fail CI.
+#: about 2 cases in 1000 of these classes after the fixes of that page — rows weighted 1e-6
+#: next to 1e6 whose level optimum double precision cannot place, a certificate tolerance of a
+#: higher level that moves a lower one by 1e-8, and the compiled kernel's absolute tests).
+#: Disagreements with the double-precision reference are settled in 50 digits first
+#: (:func:`_settled_in_50_digits`). Their examples run and are reported (all pass on the fixed
+#: seeds), but a failure on fresh seeds does not fail CI.
 KNOWN_RARE_FAILURES = {"scaled", "near-singular"}
 
 
