@@ -190,8 +190,14 @@ def _solve_on(p: LsiProblem, W: np.ndarray, beta: np.ndarray, v: np.ndarray, num
         # ``M_W Y`` is round-off, ``eps`` per entry of the dense basis ``Y``: a step 1e8 long
         # along one light slack leaked 1e-8 into every working row, and the held rows (the
         # higher levels' locks) drifted off their bounds by that much. One step of iterative
-        # refinement puts them back to the round-off of their own terms.
-        target = target + np.linalg.lstsq(MW, beta - MW @ target, rcond=None)[0]
+        # refinement puts the rows that leaked beyond the round-off of their own terms back;
+        # the others are left alone (a correction of round-off moves the optimum of a level
+        # weighted 1e6 by more than its criterion: fuzz ``scaled`` 77001006).
+        leak = beta - MW @ target
+        own = num.lstsq_rcond * (np.abs(MW) @ np.abs(target) + np.abs(beta))
+        leak[np.abs(leak) <= own] = 0.0
+        if leak.any():
+            target = target + np.linalg.lstsq(MW, leak, rcond=None)[0]
     return target
 
 
