@@ -35,32 +35,37 @@ def minimum_change(
     norms = row_norms(problem.E)
     keep = norms > 0
     E_unit = problem.E[keep] / norms[keep, None]
-    e_opt = E_unit @ v_opt
     objective = np.hstack([np.diag(inv_sigma), np.zeros((r, v_opt.size - r))])
+    # Posed around the optimum (variable Δv = v − v_opt): the face's rows ``E Δv = 0`` are then
+    # exact. Written as ``E v = E v_opt``, they carried the rounding of ``E v_opt`` (eps · ‖v‖,
+    # ‖v‖ the whole level step), and a row weighted 1.6e6 was left violated by 2e-5
+    # (fuzz ``scaled`` 77000443).
+    y = problem.M @ v_opt
     face = LsiProblem(
         objective,
-        np.zeros(r),
+        -(objective @ v_opt),
         np.vstack([problem.M, E_unit]),
-        np.concatenate([np.minimum(problem.lo, problem.M @ v_opt), e_opt]),
-        np.concatenate([np.maximum(problem.up, problem.M @ v_opt), e_opt]),
-        problem.offset,
+        np.concatenate([np.minimum(problem.lo - y, 0.0), np.zeros(E_unit.shape[0])]),
+        np.concatenate([np.maximum(problem.up - y, 0.0), np.zeros(E_unit.shape[0])]),
+        problem.offset + float(np.linalg.norm(v_opt)),
     )
-    v, ok = active_set.solve(face, v_opt, num)
+    start = np.zeros_like(v_opt)
+    v, ok = active_set.solve(face, start, num)
     # The active set's last point depends on its path (v + α·step), hence on the last bits of
     # the backend's answer; solved again on the active set it found, it does not. That
     # exact solve also certifies points whose working set was right but whose multipliers
     # the active set could not resolve (pairs of 4e10 cancelling on a near-singular face).
     exact, exact_ok = active_set.polish(face, v, num)
     if exact_ok:
-        return exact, None
+        return v_opt + exact, None
     if ok:
-        return v, None
+        return v_opt + v, None
     # Not certified (a stationarity residual 1.7× its tolerance on a face weighted 1e7):
     # every feasible point of the face is a level optimum, so the closest one found is
     # kept rather than the far-out basic point (‖ẏ‖ 6e8 instead of 2e6, whose round-off
     # then broke the higher levels' locks).
     tol = num.feasibility_tol
-    best = min((c for c in (exact, v) if face.feasible(c, tol)), key=face.objective, default=v_opt)
-    if face.objective(best) < face.objective(v_opt):
-        return best, "minimum-change step not certified: the closest optimum found kept"
+    best = min((c for c in (exact, v) if face.feasible(c, tol)), key=face.objective, default=start)
+    if face.objective(best) < face.objective(start):
+        return v_opt + best, "minimum-change step not certified: the closest optimum found kept"
     return v_opt, "minimum-change step not certified: the level optimum kept"
