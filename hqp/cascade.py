@@ -19,6 +19,9 @@ How the locks are kept exact and rank-safe (the level loop is :class:`hqp.cascad
   uncertified answer is replaced by hqp's own active-set solve, then by other backends, and
   the :class:`Solution` records it in ``fallbacks`` (:mod:`hqp.level_qp`). Valid input never
   raises.
+* **Refinement.** The answer's own structure is solved once more for a correction with
+  exactly rounded residuals (:mod:`hqp.refine`): near-singular stacks no longer lose 1e-7 of a
+  level to the round-off of their locks.
 
 Every tolerance is a field of :class:`hqp.CascadeNumerics`, passed per solver.
 """
@@ -42,6 +45,7 @@ from .cascade_run import _Run
 from .errors import BackendError, ConfigurationError
 from .hierarchy import Level
 from .numerics import DEFAULT_NUMERICS, CascadeNumerics
+from .refine import refine
 from .solution import Solution
 
 # Module-level names of the default tolerances, kept for readers of older code.
@@ -159,7 +163,9 @@ class CascadeQP:
             status.append(run.solve_level(k, level))
             level_times.append(time.perf_counter() - t0)
         run.minimise_norm(len(stacked) + 1)
-        x = run.x
+        # Exact residuals, one more solve of the answer's own structure (docs/numerics.md §2
+        # step 10); a damped level is not a least-squares optimum, so nothing to refine there.
+        x = run.x if self.damping > 0 else refine(stacked, run.x, self.numerics)
         return Solution(
             x=x,
             slacks=[s.residual(x) for s in stacked],
