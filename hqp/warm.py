@@ -151,7 +151,7 @@ class KernelCascade:
         start = time.perf_counter()
         key = structure_key(levels)
         st = self._structures.get(key) if key is not None else None
-        if st is None:
+        if key is None or st is None:
             st, key = self._new_structure(levels)
             warm = False
         else:
