@@ -101,7 +101,7 @@ def closest_point(J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx, gs, tols):  # 
             sign[p] = -gs[t]
             p += 1
     if p == 0:
-        return np.abs(z).max() <= feas_tol  # nothing held: only the start itself
+        return _abs_max(z) <= feas_tol  # nothing held: only the start itself
     At = np.empty((r, p))
     for q in range(p):
         for c in range(r):
@@ -113,6 +113,15 @@ def closest_point(J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx, gs, tols):  # 
             else:
                 At[c, q] = GZ[rows[q], c]
     return _coefficients(At, z, sign[:p], tols[0], dual_tol)
+
+
+@njit(cache=True)
+def _abs_max(v):  # pragma: no cover - compiled
+    """``max |v_i|``, 0 for an empty ``v`` (no freedom left, or every held row dependent)."""
+    big = 0.0
+    for x in v:
+        big = max(big, abs(x))
+    return big
 
 
 @njit(cache=True)
@@ -151,10 +160,10 @@ def _coefficients(At, z, sign, rank_tol, tol):  # pragma: no cover - compiled
             kept += 1
     Qk = np.ascontiguousarray(Q1[:, :kept])
     d = Qk.T @ z
-    if np.abs(z - Qk @ d).max() > tol * (1.0 + np.abs(z).max()):
+    if _abs_max(z - Qk @ d) > tol * (1.0 + _abs_max(z)):
         return False
     g = back_substitution(R, d, kept)
-    big = 1.0 + np.abs(g).max()
+    big = 1.0 + _abs_max(g)
     for t in range(kept):
         if g[t] * sign[order[t]] < -tol * big:
             return False
