@@ -29,7 +29,12 @@ from numba import njit
 
 from . import _jit_cache
 from ._active_set import _row_dot, _rows_times
-from ._linalg import dropped_directions, forward_substitution_transposed, pivoted_qr
+from ._linalg import (
+    back_substitution,
+    dropped_directions,
+    forward_substitution_transposed,
+    pivoted_qr,
+)
 
 #: Per-level integer fields of the memo.
 VALID, R_COLS, RANK, MODE, DROPPED, ROWS, NULL_COLS, HITS = range(8)
@@ -119,13 +124,7 @@ def _householder_solve(Lm, V, bt, c, m, k):  # pragma: no cover - compiled
         d *= b
         for i in range(j, m):
             c[i] -= d * V[i, j]
-    y = np.zeros(k)
-    for i in range(k - 1, -1, -1):
-        s = c[i]
-        for j in range(i + 1, k):
-            s -= Lm[i, j] * y[j]
-        y[i] = s / Lm[i, i] if Lm[i, i] != 0.0 else 0.0
-    return y
+    return back_substitution(Lm, c, k)
 
 
 @njit(cache=True)

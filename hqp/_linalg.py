@@ -141,13 +141,7 @@ def full_rank_lstsq(L, b):  # pragma: no cover - compiled
         d *= bt
         for i in range(j, m):
             c[i] -= d * v[i - j]
-    y = np.zeros(k)
-    for i in range(k - 1, -1, -1):
-        s = c[i]
-        for j in range(i + 1, k):
-            s -= A[i, j] * y[j]
-        y[i] = s / A[i, i] if A[i, i] != 0.0 else 0.0
-    return y
+    return back_substitution(A, c, k)
 
 
 @njit(cache=True)
@@ -215,13 +209,14 @@ def forward_substitution_transposed(R, c, k):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def back_substitution(R, c, k):  # pragma: no cover - compiled
-    """Solve ``R[:k, :k] y = c[:k]`` (``R`` upper triangular)."""
+    """Solve ``R[:k, :k] y = c[:k]`` (``R`` upper triangular); an exactly zero pivot (a
+    reflector skipped on a zero column) gives ``y_i = 0``."""
     y = np.zeros(k)
     for i in range(k - 1, -1, -1):
         s = c[i]
         for j in range(i + 1, k):
             s -= R[i, j] * y[j]
-        y[i] = s / R[i, i]
+        y[i] = s / R[i, i] if R[i, i] != 0.0 else 0.0
     return y
 
 

@@ -190,11 +190,7 @@ class Controller:
     def _phased(self, ctx: Context) -> _Solved:
         """One solve of both actions' tasks, activations phased by the mission (``phase``)."""
         mission, t = self.mission, ctx.t
-        previous = mission.previous if mission.in_transition(t) else None
-        key = (mission.index, previous)
-        plan = self._phase_plans.get(key)
-        if plan is None:
-            plan = self._phase_plans[key] = _phase_plan(mission, previous, self.tasks)
+        plan, previous = self._plan_of(self._phase_plans, _phase_plan, t)
         # the sequencing activation a_p of each task (Mission.phased_levels): kept 1, entering
         # s, leaving 1 − s (outside a transition every task is kept)
         s = mission.blend(t) if previous is not None else 1.0
@@ -205,14 +201,21 @@ class Controller:
         current = [[evaluated[n][0] for n in lvl] for lvl in plan.current]
         return _Solved(evaluated, sol.x, current, solved, [sol])
 
+    def _plan_of(self, plans: dict, build: Callable, t: float):
+        """``(plan, previous action index or None)`` of the step at ``t``: ``plans``' entry for
+        (current action, previous action in a transition), built by ``build`` on first use."""
+        mission = self.mission
+        previous = mission.previous if mission.in_transition(t) else None
+        key = (mission.index, previous)
+        plan = plans.get(key)
+        if plan is None:
+            plan = plans[key] = build(mission, previous, self.tasks)
+        return plan, previous
+
     def _blended(self, ctx: Context) -> _Solved:
         """Each action's hierarchy solved, the answers blended in a transition (``blend``)."""
         mission, t = self.mission, ctx.t
-        previous = mission.previous if mission.in_transition(t) else None
-        key = (mission.index, previous)
-        plan = self._plans.get(key)
-        if plan is None:
-            plan = self._plans[key] = _plan(mission, previous, self.tasks)
+        plan, _ = self._plan_of(self._plans, _plan, t)
         evaluated = {n: ev(ctx) for n, ev in plan.evaluators}
         current = [[evaluated[n][0] for n in lvl] for lvl in plan.levels]
         sol = self.solver.solve(current)
