@@ -15,6 +15,7 @@ from .active_set import LsiProblem, graded_lstsq, row_norms
 from .hierarchy import StackedLevel
 from .level_qp import solve_level_qp
 from .min_change import minimum_change
+from .numerics import numerical_rank
 from .tasks import interval_residual
 
 #: A level QP whose answer leaves less than this fraction of its starting residual is posed
@@ -85,7 +86,7 @@ class _Run:
         """``min ‖w‖² + μ‖Δẏ‖²`` on the rows with their own norms (missions' damping)."""
         Er, rr = rows.E * rows.e_norm[:, None], r * rows.e_norm
         U, s, Vt = np.linalg.svd(Er @ self.Z, full_matrices=True)
-        rank = int((s > self.num.rank_tol * max(1.0, s[0])).sum()) if s.size else 0
+        rank = numerical_rank(s, self.num.rank_tol)
         s, mu = s[:rank], self.solver.damping
         step = Vt[:rank].T @ ((U[:, :rank].T @ rr) * (s / (s * s + mu)))
         return self.x + self.Z @ step, Vt[rank:].T

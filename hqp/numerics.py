@@ -71,5 +71,11 @@ def _positive_number(v) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
 
 
+def numerical_rank(s, rank_tol: float) -> int:
+    """Singular values ``s`` (descending) of unit rows above ``rank_tol · max(1, s₀)``: the
+    cascade's rank decision (the reference is the rows' own scale 1, docs/numerics.md §1)."""
+    return int((s > rank_tol * max(1.0, float(s[0]))).sum()) if s.size else 0
+
+
 #: The defaults every solver uses unless told otherwise.
 DEFAULT_NUMERICS = CascadeNumerics()

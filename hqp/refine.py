@@ -27,7 +27,7 @@ import numpy as np
 
 from .active_set import graded_lstsq, row_norms
 from .hierarchy import StackedLevel
-from .numerics import CascadeNumerics
+from .numerics import CascadeNumerics, numerical_rank
 from .tasks import interval_residual
 
 _SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting of a double into two 26-bit halves
@@ -128,7 +128,7 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
         A = J / norms[:, None]
         r = -exact_residuals(J, x, target) / norms - A @ delta
         U, sv, Vt = np.linalg.svd(A @ Z, full_matrices=True)
-        rank = _rank(sv, num)
+        rank = numerical_rank(sv, num.rank_tol)
         if rank == 0:
             continue
         if rank == A.shape[0]:
@@ -157,16 +157,9 @@ def _held_step(H, r_h, n, num):
     if H.shape[0] == 0:
         return np.zeros(n), np.eye(n)
     U, sv, Vt = np.linalg.svd(H, full_matrices=True)
-    rank = _rank(sv, num)
+    rank = numerical_rank(sv, num.rank_tol)
     step = Vt[:rank].T @ ((U[:, :rank].T @ r_h) / sv[:rank]) if rank else np.zeros(n)
     return step, Vt[rank:].T
-
-
-def _rank(sv: np.ndarray, num: CascadeNumerics) -> int:
-    """Numerical rank of projected unit rows, decided as the cascade decides it."""
-    if sv.size == 0:
-        return 0
-    return int((sv > num.rank_tol * max(1.0, float(sv[0]))).sum())
 
 
 def _meets_what_x_met(s: _Structure, x, candidate, num: CascadeNumerics) -> bool:
@@ -178,11 +171,6 @@ def _meets_what_x_met(s: _Structure, x, candidate, num: CascadeNumerics) -> bool
         return True
     zero = np.zeros(J.shape[0])
     norms = row_norms(J)
-    before = _violation(exact_residuals(J, x, zero), lo, up) / norms
-    after = _violation(exact_residuals(J, candidate, zero), lo, up) / norms
+    before = np.abs(interval_residual(exact_residuals(J, x, zero), lo, up)) / norms
+    after = np.abs(interval_residual(exact_residuals(J, candidate, zero), lo, up)) / norms
     return not bool(np.any(after > np.maximum(before, tol)))
-
-
-def _violation(y, lo, up):
-    with np.errstate(invalid="ignore"):
-        return np.maximum(np.maximum(lo - y, y - up), 0.0)
