@@ -204,3 +204,36 @@ def test_kernel_eigendecomposition_reconstructs_symmetric_matrices(n):
         assert np.abs(np.sort(ev) - np.linalg.eigvalsh(S)).max() <= 1e-14 * scale
         assert np.abs(V.T @ V - np.eye(n)).max() <= 1e-14
         assert np.abs((V * ev) @ V.T - S).max() <= 1e-14 * scale
+
+
+def test_fast_icat_answers_q10_small_transition_and_manipulation_like_the_reference():
+    """The mission's own stacks: the phased transition into manipulation at ~16 s (two actions'
+    tasks, bell-blended activations, partly active levels) and manipulation after it, with the
+    coordination solve — every step answered by the kernel, sampled steps equal to the
+    reference."""
+    from hqp.scenarios import spec
+    from hqp.scenarios.simulator import Simulation
+
+    scenario = spec.load("q10-small")
+    solver, sampled, steps = FastICAT(), [], [0]
+    solve = solver.solve
+
+    def recording(levels):
+        sol = solve(levels)
+        if steps[0] * scenario.dt >= 15.8 and steps[0] % 8 == 0:
+            sampled.append((levels, sol))
+        return sol
+
+    solver.solve = recording
+    traj = Simulation(scenario, solver).run(
+        18.0, progress=lambda k: steps.__setitem__(0, steps[0] + k)
+    )
+    assert solver.fallbacks == 0
+    assert np.ptp(np.asarray(traj.columns["action"])) > 0  # the transition is in the window
+    partly_active = 0
+    for levels, got in sampled:
+        ref = hqp.ICAT().solve(levels)
+        assert np.abs(got.x - ref.x).max() <= ICAT_FAST_TOL * (1 + np.abs(ref.x).max())
+        a = np.concatenate([t.activation for lvl in levels for t in lvl])
+        partly_active += bool(((a > 0) & (a < 1)).any())
+    assert len(sampled) > 100 and partly_active > 0
