@@ -8,6 +8,7 @@ angles in rad.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from hqp.robots.transforms import homogeneous, rot
@@ -81,48 +82,42 @@ class JointLimits(UVMSTask):
     defaults = {"gain": 0.5, "delta": 0.1}
     delta: float  # band width δ (rad), set from the parameters by UVMSTask.__init__
 
-    def _limits(self, model) -> list[tuple[float, float, float, float, float]]:
-        """Per joint ``(jlmin, jlmax, jlmin + δ, jlmax − δ, mid)`` of ``model`` as floats
-        (computed once per model)."""
+    def _limits(self, model) -> np.ndarray:
+        """Per joint ``jlmin, jlmax, jlmin + δ, jlmax − δ, mid`` of ``model`` (5 × n_arm, computed
+        once per model)."""
         cached = self.__dict__.get("_limits_of")
         if cached is None or cached[0] is not model:
             lo, hi = model.jlmin, model.jlmax
-            columns = (lo, hi, lo + self.delta, hi - self.delta, (lo + hi) / 2.0)
-            cached = (model, list(zip(*(c.tolist() for c in columns), strict=True)))
-            self._limits_of = cached
+            limits = np.array([lo, hi, lo + self.delta, hi - self.delta, (lo + hi) / 2.0])
+            cached = self._limits_of = (model, limits)
         return cached[1]
 
     def evaluate(self, ctx, phase=1.0):
-        q = ctx.kin.q
-        J = self._selection(0, self.n_arm)
-        gain, relax = self.gain, self.gain * self.delta
-        lower, upper, xdot, activation = [], [], [], []
-        margin = math.inf
-        # per joint, in floats (7 joints: numpy's per-call cost would dominate): the bells
-        # A_lo = Dec(jlmin, jlmin + δ, 0, 1, q), A_hi = Inc(jlmax − δ, jlmax, 0, 1, q) written out
-        # as hqp.bells does them, then banded_bound on each side
-        limits = self._limits(ctx.model)
-        for qi, (lo, hi, lo_band, hi_band, mid) in zip(q.tolist(), limits, strict=True):
-            s_lo = min(max((qi - lo) / (lo_band - lo), 0.0), 1.0)
-            a_lo = 0.5 * math.cos(math.pi * s_lo) + 0.5
-            s_hi = min(max((qi - hi_band) / (hi - hi_band), 0.0), 1.0)
-            a_hi = 0.5 * math.cos(math.pi * s_hi + math.pi) + 0.5
-            x = gain * (mid - qi)
-            lower.append(x - relax * (1.0 - a_lo) / a_lo if a_lo > BAND_EPS else -math.inf)
-            upper.append(x + relax * (1.0 - a_hi) / a_hi if a_hi > BAND_EPS else math.inf)
-            xdot.append(x)
-            activation.append(min(max((a_lo + a_hi) * phase, 0.0), 1.0))  # clip(A·a_p)
-            margin = min(margin, qi - lo, hi - qi)
+        if not _COMPILED:  # numba compiles (or loads its cache) on the first step, not at import
+            from .tasks_compiled import joint_limit_rows
+
+            _COMPILED.append(joint_limit_rows)
+        rows = np.empty((4, self.n_arm))  # lower, upper, ẋ, activation
+        # per joint: the bells, banded_bound on each side, clip(A·a_p) (scenarios/tasks_compiled)
+        margin = _COMPILED[0](
+            ctx.kin.q, self._limits(ctx.model), self.gain, self.gain * self.delta, float(phase),
+            BAND_EPS, rows,
+        )  # fmt: skip
         task = hqp.Inequality.trusted(
-            J,
-            np.array(lower),
-            np.array(upper),
+            self._selection(0, self.n_arm),
+            rows[0],
+            rows[1],
             name=self.name,
-            reference=np.array(xdot),
-            activation=np.array(activation),
+            reference=rows[2],
+            activation=rows[3],
             icat=self.icat,
         )
         return task, margin
+
+
+#: :func:`.tasks_compiled.joint_limit_rows`, imported on first use (numba is not imported with
+#: the task catalogue).
+_COMPILED: list[Callable] = []
 
 
 class PreferredArmShape(UVMSTask):
