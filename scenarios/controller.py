@@ -90,6 +90,9 @@ class _Plan(NamedTuple):
     evaluators: list[tuple[str, Callable]]  # (task name, its evaluate), in hierarchy order
     levels: list[list[str]]  # the current action's levels (task names)
     old_levels: list[list[str]] | None  # in a transition: the previous action's levels
+    # outside a transition the evaluators are the current levels' tasks in order: level k is
+    # evaluators[a_k:b_k], (a_k, b_k) = spans[k] (None in a transition)
+    spans: list[tuple[int, int]] | None = None
 
 
 def _plan(mission: Mission, previous: int | None, tasks: dict[str, UVMSTask]) -> _Plan:
@@ -99,10 +102,16 @@ def _plan(mission: Mission, previous: int | None, tasks: dict[str, UVMSTask]) ->
     old = mission.actions[previous] if previous is not None else None
     names = set(action.tasks) | (set(old.tasks) if old is not None else set())
     order = [n for level in mission.hierarchy for n in level if n in names]
+    levels = mission.levels(action)
+    spans = None
+    if old is None and [n for level in levels for n in level] == order:
+        ends = np.cumsum([0] + [len(level) for level in levels]).tolist()
+        spans = list(zip(ends[:-1], ends[1:], strict=True))
     return _Plan(
         [(n, tasks[n].evaluate) for n in order],
-        mission.levels(action),
+        levels,
         mission.levels(old) if old is not None else None,
+        spans,
     )
 
 
@@ -217,7 +226,11 @@ class Controller:
         mission, t = self.mission, ctx.t
         plan, _ = self._plan_of(self._plans, _plan, t)
         evaluated = {n: ev(ctx) for n, ev in plan.evaluators}
-        current = [[evaluated[n][0] for n in lvl] for lvl in plan.levels]
+        if plan.spans is not None:  # (list slices: one comprehension instead of one per level)
+            rows = [task for task, _ in evaluated.values()]
+            current = [rows[a:b] for a, b in plan.spans]
+        else:
+            current = [[evaluated[n][0] for n in lvl] for lvl in plan.levels]
         sol = self.solver.solve(current)
         if plan.old_levels is None:
             return _Solved(evaluated, sol.x, current, current, [sol])

@@ -119,12 +119,15 @@ class UVMSTask:
     def _selection(self, start: int, count: int) -> np.ndarray:
         """The constant rows ``[0, I_count, 0]`` picking ``ẏ[start:start + count]`` (cached,
         read-only: every step's task shares them)."""
-        cache = self.__dict__.setdefault("_selections", {})
-        if (start, count) not in cache:
+        cache = self.__dict__.get("_selections")
+        if cache is None:
+            cache = self._selections = {}
+        J = cache.get((start, count))
+        if J is None:
             J = np.zeros((count, self.nv))
             J[:, start : start + count] = np.eye(count)
-            cache[start, count] = _read_only(J)
-        return cache[start, count]
+            J = cache[start, count] = _read_only(J)
+        return J
 
     def _vehicle_rows(self, lin=None, ang=None) -> np.ndarray:
         J = np.zeros((1, self.nv))
@@ -169,7 +172,16 @@ class UVMSTask:
         """``lower ≤ J ẏ ≤ upper`` (``None``: free side) tracking ``ẋ`` in iCAT."""
         m = J.shape[0]
         if m == 1 and type(activation) is float:  # the common one-row case, inlined
-            a = np.array((min(max(activation * phase, 0.0), 1.0),))
+            a = min(max(activation * phase, 0.0), 1.0)
+            lo = -math.inf if lower is None else lower
+            up = math.inf if upper is None else upper
+            if type(lo) is float and type(up) is float and type(xdot) is float:
+                # the four one-entry rows as views of one array: one numpy call instead of three
+                v = np.array((lo, up, xdot, a))
+                return hqp.Inequality.trusted(
+                    J, v[0:1], v[1:2], self.name, v[2:3], v[3:4], icat=self.icat
+                )
+            a = np.array((a,))
         else:
             a = self._total_activation(activation, phase, m)
         return hqp.Inequality.trusted(

@@ -64,7 +64,8 @@ class ToolPosition(UVMSTask):
         wRv, vTt = kin.wRv, kin.vTt
         vRg = wRv.T @ self._wRg
         rx, ry, rz = versor_lemma_floats(vRg, vTt[:3, :3])
-        lin = (wRv.T @ (self._goal_position - kin.wTv[:3, 3]) - vTt[:3, 3]).tolist()
+        # ʷp_v = η[:3], the same numbers as wTv[:3, 3] without building the 4 × 4 wTv
+        lin = (wRv.T @ (self._goal_position - kin.eta[:3]) - vTt[:3, 3]).tolist()
         g, limit = self.gain, self.saturation
         xdot = saturated([g * -rx, g * -ry, g * -rz], limit) + saturated(
             [g * lin[0], g * lin[1], g * lin[2]], limit

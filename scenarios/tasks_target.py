@@ -28,7 +28,7 @@ class _TargetTask(UVMSTask):
     def _horizontal(self, ctx) -> tuple[float, float, float]:
         """``(d_x, d_y, ‖d‖)`` of ``d = P_h(target − p_v)`` (``d_z = 0``)."""
         tx, ty = self._target_xy
-        x, y = ctx.kin.wTv[:2, 3].tolist()
+        x, y = ctx.kin.eta[:2].tolist()  # ʷp_v = η[:3] (= wTv[:3, 3]; no 4 × 4 wTv built)
         dx, dy = tx - x, ty - y
         return dx, dy, math.sqrt(dx * dx + dy * dy)
 

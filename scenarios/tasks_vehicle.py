@@ -84,7 +84,7 @@ class VehiclePosition(UVMSTask):
         wRv = kin.wRv
         # CartError(wTg, wTv): ang = −ρ(wRg, wRv), lin = wp_g − wp_v
         rx, ry, rz = versor_lemma_floats(self._wRg, wRv)
-        x, y, z = kin.wTv[:3, 3].tolist()
+        x, y, z = kin.eta[:3].tolist()  # ʷp_v (= wTv[:3, 3]; no 4 × 4 wTv built)
         gx, gy, gz = self._goal_position
         lin = [gx - x, gy - y, gz - z]
         g = self.gain
