@@ -256,12 +256,14 @@ class Controller:
 
         nu = s.command[n_arm:].copy()
         if s.old_levels is None:
-            qdot = arm_rates(s.solved, nu)
-        else:
-            # "blend" in a transition: coordinate each action with its own ν, then blend
-            # (ẏ is linear in the pair, so the blend is the blend of two coordinated commands)
-            x_new, x_old, b = s.solutions[0].x, s.solutions[1].x, s.blend
-            qdot = (1.0 - b) * arm_rates(s.old_levels, x_old[n_arm:]) + b * arm_rates(
-                s.solved, x_new[n_arm:]
-            )
+            arm_rates(s.solved, nu)
+            command = extra[0].x.copy()  # [q̇; ν]: the second solve's q̇, the first solve's ν
+            command[n_arm:] = nu
+            return command, extra
+        # "blend" in a transition: coordinate each action with its own ν, then blend
+        # (ẏ is linear in the pair, so the blend is the blend of two coordinated commands)
+        x_new, x_old, b = s.solutions[0].x, s.solutions[1].x, s.blend
+        qdot = (1.0 - b) * arm_rates(s.old_levels, x_old[n_arm:]) + b * arm_rates(
+            s.solved, x_new[n_arm:]
+        )
         return np.concatenate([qdot, nu]), extra
