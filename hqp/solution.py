@@ -54,28 +54,47 @@ class Solution:
     def kernel_answer(
         cls,
         x: np.ndarray,
-        slacks: list[np.ndarray],
+        w: np.ndarray,
+        slices: list[slice],
         status: list[str],
         backend: str,
         dropped: dict[int, int],
         extras: dict,
     ) -> Solution:
         """The compiled cascade's answer (hqp/warm.py): no QP call, no fallback, no level times
-        or active sets (docs/performance.md). The same fields as :meth:`__init__` sets, set
-        directly: the dataclass ``__init__`` (eleven fields, three default factories) costs
-        ~1 µs, a fifth of a small solve's Python overhead."""
-        sol = cls.__new__(cls)
-        sol.__dict__.update(
-            x=x,
-            slacks=slacks,
-            status=status,
-            backend=backend,
-            solve_time=0.0,
-            qp_calls=0,
-            fallbacks={},
-            dropped=dropped,
-            level_times=[],
-            active_sets=[],
-            extras=extras,
-        )
+        or active sets (docs/performance.md). ``w`` is the stacked slack vector of every row and
+        ``slices`` cut it into the levels' ``slacks``, on first read (a control loop reads
+        ``x`` only; the caller hands ``w`` over and never writes it again).
+
+        The same fields as :meth:`__init__` sets, given at once: the dataclass ``__init__``
+        (eleven fields, three default factories) costs ~1 µs, and the per-level slices ~2 µs, a
+        fifth of a small solve's Python overhead."""
+        sol = object.__new__(_KernelSolution)
+        sol.__dict__ = {
+            "x": x,
+            "status": status,
+            "backend": backend,
+            "solve_time": 0.0,
+            "qp_calls": 0,
+            "fallbacks": {},
+            "dropped": dropped,
+            "level_times": [],
+            "active_sets": [],
+            "extras": extras,
+            "_stacked_slacks": (w, slices),
+        }
         return sol
+
+
+class _KernelSolution(Solution):
+    """A :meth:`Solution.kernel_answer`: ``slacks`` cut from the stacked slack vector when first
+    read, then kept like any field."""
+
+    def __getattr__(self, name: str):
+        # called only for attributes the instance does not hold: ``slacks`` before its first read
+        stacked = self.__dict__.get("_stacked_slacks") if name == "slacks" else None
+        if stacked is None:
+            raise AttributeError(name)
+        w, slices = stacked
+        slacks = self.__dict__["slacks"] = [w[s] for s in slices]
+        return slacks

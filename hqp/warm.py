@@ -180,7 +180,8 @@ class KernelCascade:
         counts["warm"] += warm
         sol = Solution.kernel_answer(
             x,
-            [w[s] for s in st.slices],
+            w,
+            st.slices,
             st.status_names(),
             self.reference.backend,
             {k: int(d) for k, d in enumerate(st.dropped.tolist()) if d} if dropped else {},
