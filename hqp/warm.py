@@ -75,7 +75,7 @@ class _Structure:
     active-set guesses and statuses, and preallocated row buffers filled in place each solve."""
 
     __slots__ = ("n", "eq", "ptr", "side", "gside", "status", "dropped", "slices", "names",
-                 "J", "lo", "up", "memo_f", "memo_i")  # fmt: skip
+                 "J", "lo_up", "lo", "up", "memo_f", "memo_i")  # fmt: skip
 
     def __init__(self, levels: Sequence[Level], n: int):
         from ._closed_form import memo_sizes  # numba: loaded with the kernel, not at import
@@ -92,8 +92,8 @@ class _Structure:
         self.slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         self.names: dict[bytes, tuple[str, ...]] = {}  # status codes → Solution.status
         self.J = np.empty((rows, n))
-        self.lo = np.empty(rows)
-        self.up = np.empty(rows)
+        self.lo_up = np.empty(2 * rows)  # [lower; upper], filled by one concatenation
+        self.lo, self.up = self.lo_up[:rows], self.lo_up[rows:]
         floats, ints = memo_sizes(rows, n, L)  # the kept closed-form factors (hqp/_closed_form)
         self.memo_f = np.zeros(floats)
         self.memo_i = np.zeros(ints, dtype=np.int64)
@@ -160,8 +160,7 @@ class KernelCascade:
         tasks = [t for level in levels for t in level]
         J, lo, up = st.J, st.lo, st.up
         np.concatenate([t.J for t in tasks], out=J)
-        np.concatenate([t.lower for t in tasks], out=lo)
-        np.concatenate([t.upper for t in tasks], out=up)
+        np.concatenate([t.lower for t in tasks] + [t.upper for t in tasks], out=st.lo_up)
         x = np.empty(st.n)
         w = np.empty(lo.size)
         try:

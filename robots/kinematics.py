@@ -243,13 +243,15 @@ class Kinematics:
 
     @lazy
     def _compiled_manipulability(self) -> tuple[float, np.ndarray] | None:
-        """``(μ, Jμ)`` from :func:`robots._manipulability_kernel.manipulability_and_gradient`, or
-        None where it declines (not positive definite, or a singular value near the damping of
+        """``(μ, [Jμ, 0₁ₓ₆])`` (the 1 × nv row of :attr:`manipulability_jacobian`) from
+        :func:`robots._manipulability_kernel.manipulability_and_gradient`, or None where it
+        declines (not positive definite, or a singular value near the damping of
         :func:`regularized_pinv`): then the readable path below answers."""
         J = self.bJe
-        grad = np.empty(J.shape[1])
-        mu, ok = _compiled()(J, NORMAL_EQUATIONS_MIN_SV, grad)
-        return (mu, grad) if ok else None
+        n = J.shape[1]
+        row = np.zeros((1, n + 6))  # [Jμ, 0₁ₓ₆]: the kernel writes Jμ straight into the row
+        mu, ok = _compiled()(J, NORMAL_EQUATIONS_MIN_SV, row[0, :n])
+        return (mu, row) if ok else None
 
     @lazy
     def manipulability(self) -> float:
@@ -279,10 +281,7 @@ class Kinematics:
         compiled = self._compiled_manipulability
         if compiled is None:
             return self.manipulability_jacobian_reference()
-        n = self._model.n_arm
-        J = np.zeros((1, n + 6))
-        J[0, :n] = compiled[1]
-        return J
+        return compiled[1]
 
     def manipulability_jacobian_reference(self) -> np.ndarray:
         """:attr:`manipulability_jacobian` by the readable numpy/LAPACK path
