@@ -119,9 +119,9 @@ class UVMSTask:
     def _selection(self, start: int, count: int) -> np.ndarray:
         """The constant rows ``[0, I_count, 0]`` picking ``ẏ[start:start + count]`` (cached,
         read-only: every step's task shares them)."""
-        cache = self.__dict__.get("_selections")
+        cache: dict[tuple[int, int], np.ndarray] | None = self.__dict__.get("_selections")
         if cache is None:
-            cache = self._selections = {}
+            cache = self.__dict__["_selections"] = {}
         J = cache.get((start, count))
         if J is None:
             J = np.zeros((count, self.nv))

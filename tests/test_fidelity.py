@@ -24,10 +24,11 @@ def _ctx(kin, altitude=np.inf, model=None):
 
 
 def _pose(x=0.0, y=0.0, z=-30.0, roll=0.0, pitch=0.0, yaw=0.0):
+    """The vehicle kinematics the tasks read: ``wRv``, ``wTv`` and the pose ``η``."""
     wRv = T.rot(roll, pitch, yaw)
     wTv = np.eye(4)
     wTv[:3, :3], wTv[:3, 3] = wRv, [x, y, z]
-    return wRv, wTv
+    return SimpleNamespace(wRv=wRv, wTv=wTv, eta=np.array([x, y, z, roll, pitch, yaw]))
 
 
 def _manipulability(mu):
@@ -35,8 +36,7 @@ def _manipulability(mu):
 
 
 def _tilt(phi):
-    wRv, wTv = _pose(roll=phi)
-    return _ctx(SimpleNamespace(wRv=wRv, wTv=wTv))
+    return _ctx(_pose(roll=phi))
 
 
 def _altitude(a):
@@ -45,13 +45,11 @@ def _altitude(a):
 
 def _alignment(theta):
     # the vehicle 1.5 m west of the rock, x_v yawed by theta from the direction to it
-    wRv, wTv = _pose(x=ROCK[0] - 1.5, y=ROCK[1], yaw=theta)
-    return _ctx(SimpleNamespace(wRv=wRv, wTv=wTv))
+    return _ctx(_pose(x=ROCK[0] - 1.5, y=ROCK[1], yaw=theta))
 
 
 def _distance(r):
-    wRv, wTv = _pose(x=ROCK[0] - r, y=ROCK[1])
-    return _ctx(SimpleNamespace(wRv=wRv, wTv=wTv))
+    return _ctx(_pose(x=ROCK[0] - r, y=ROCK[1]))
 
 
 #: task, the state variable's range (sweeping the band and beyond), context builder, side
