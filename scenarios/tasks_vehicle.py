@@ -84,7 +84,7 @@ class VehiclePosition(UVMSTask):
         wRv = kin.wRv
         # CartError(wTg, wTv): ang = −ρ(wRg, wRv), lin = wp_g − wp_v
         rx, ry, rz = versor_lemma_floats(self._wRg, wRv)
-        x, y, z = kin.wTv[:3, 3].tolist()
+        x, y, z = kin.eta[:3].tolist()  # ʷp_v (= wTv[:3, 3]; no 4 × 4 wTv built)
         gx, gy, gz = self._goal_position
         lin = [gx - x, gy - y, gz - z]
         g = self.gain
@@ -182,4 +182,8 @@ class VehicleVelocityConstraint(UVMSTask):
                 f"task {self.name!r} needs a measured vehicle velocity (coordination scheme only)"
             )
         J = self._selection(self.n_arm, 6)
-        return self._equality(J, ctx.nu_measured, None, phase), 0.0
+        nu = ctx.nu_measured
+        if phase == 1.0 and type(nu) is np.ndarray and nu.ndim == 1 and nu.dtype == np.float64:
+            # (the controller's own ν array, at every coordination step: straight to the rows)
+            return hqp.Equality.trusted(J, nu, self.name, None, self.icat), 0.0
+        return self._equality(J, nu, None, phase), 0.0
