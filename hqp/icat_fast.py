@@ -79,7 +79,8 @@ class FastICAT(ICAT):
             return super().solve(levels)
         sol = Solution.kernel_answer(
             x=rho,
-            slacks=[w[a:b] for a, b in zip(ptr[:-1], ptr[1:], strict=True)],  # views of w
+            w=w,
+            slices=[slice(a, b) for a, b in zip(ptr[:-1], ptr[1:], strict=True)],
             status=["icat"] * len(levels),
             backend="icat",
             dropped={},
