@@ -10,8 +10,16 @@ code with hqp and certifies every level by its KKT conditions) and by ``hqp.Casc
 each backend, plus the compiled kernel (``numba``: ``kernel="numba"`` on quadprog, with its
 reference fallback). Per backend and class it prints: cases whose reference certified itself,
 *exact* (every level's ‖w_k‖² within 1e-8 relative or 1e-10 absolute), *wrong* (some level
-beyond), *raised* (any exception), *fallback* (``Solution.fallbacks`` not empty) and the median
-solve time. Cases whose reference did not certify itself are counted apart and judge nothing.
+beyond), *unrepresentable* (beyond double precision, below), *raised* (any exception),
+*fallback* (``Solution.fallbacks`` not empty) and the median solve time. Cases whose reference
+did not certify itself are counted apart and judge nothing.
+
+Where a solver is *wrong* against ``lexref`` (double precision), the case is settled against the
+50-digit optimum of ``tests/lexmp.py`` when that one certifies itself (as the test suite does);
+the criterion stays the same. The exact optimum is then rounded to double and its levels
+evaluated in exact arithmetic: if even that point misses the criterion, no double-precision
+answer need meet it, and a solver no farther than the rounded optimum counts *unrepresentable*
+(neither exact nor wrong; the table lists how far the rounded optimum is).
 ``--out`` writes one CSV row per case and solver as the run goes, so a run stopped early still
 gives its table (``--table``).
 
@@ -39,7 +47,22 @@ from hqp.backends import PREFERRED_BACKENDS
 TESTS = Path(__file__).resolve().parents[1] / "tests"
 #: The pseudo-backend of the compiled kernel (``CascadeQP("quadprog", kernel="numba")``).
 KERNEL = "numba"
-FIELDS = ("class", "seed", "solver", "outcome", "first_wrong", "fallback", "ms")
+FIELDS = (
+    "class",
+    "seed",
+    "solver",
+    "outcome",
+    "first_wrong",
+    "fallback",
+    "ms",
+    "judged_by",
+    "note",
+)
+#: Outcomes of a judged case, in the table's column order. *unrepresentable*: the case's level
+#: optima are not
+#: met, to the criterion, even by the exact (50-digit) optimum correctly rounded to double, and
+#: the solver is no farther from them than that rounded optimum (docs/numerics.md §6).
+OUTCOMES = ("exact", "wrong", "unrepresentable", "raised")
 
 
 class NoCheckout(SystemExit):
@@ -68,6 +91,15 @@ def _load():
     return fuzz_cases, lexref
 
 
+def _lexmp():
+    """The 50-digit check of ``tests/lexmp.py``, or None without mpmath."""
+    try:
+        import lexmp  # type: ignore[import-not-found]  # tests/, on sys.path (_load)
+    except ImportError:
+        return None
+    return lexmp
+
+
 def _solvers(backends: list[str]) -> dict:
     solvers = {b: hqp.CascadeQP(b) for b in backends if b != KERNEL}
     if KERNEL in backends:
@@ -90,35 +122,87 @@ def run(n_cases: int, backends: list[str], seed: int, classes: list[str], out=No
         ref = lexref.solve(F.to_bounds(levels, F.n_vars(levels)))
         todo = solvers.items() if ref.certified else [("reference", None)]
         tasks = F.to_hqp(levels)
+        case_rows, got = [], []
         for b, solver in todo:
             row = {"class": name, "seed": case_seed, "solver": b, "first_wrong": "",
-                   "fallback": 0, "ms": ""}  # fmt: skip
+                   "fallback": 0, "ms": "", "judged_by": "lexref", "note": ""}  # fmt: skip
             if solver is None:
                 row["outcome"] = "uncertified"
+                got.append(None)
             else:
-                row.update(_judge(F, solver, tasks, ref.residuals))
-            rows.append(row)
-            if writer is not None:
-                writer.writerow(row)
-        if out is not None:
+                judged, residuals = _judge(F, solver, tasks, ref.residuals)
+                row.update(judged)
+                got.append(residuals)
+            case_rows.append(row)
+        if any(r["outcome"] == "wrong" for r in case_rows):
+            _settle(F, F.to_bounds(levels, F.n_vars(levels)), case_rows, got)
+        rows += case_rows
+        if writer is not None:
+            writer.writerows(case_rows)
             out.flush()
     return rows
 
 
-def _judge(F, solver, tasks, want) -> dict:
+def _judge(F, solver, tasks, want) -> tuple[dict, list | None]:
     t0 = time.perf_counter()
     try:
         sol = solver.solve(tasks)
     except Exception:  # noqa: BLE001 - counting every failure is the point
-        return {"outcome": "raised"}
+        return {"outcome": "raised"}, None
     ms = 1e3 * (time.perf_counter() - t0)
     k = F.first_wrong_level(sol.residuals, want)
-    return {
+    judged = {
         "outcome": "exact" if k is None else "wrong",
         "first_wrong": "" if k is None else k,
         "fallback": int(bool(sol.fallbacks)),
         "ms": f"{ms:.3f}",
     }
+    return judged, list(sol.residuals)
+
+
+def _settle(F, bounds, case_rows, got) -> None:
+    """Re-judge a case some solver got *wrong* against the 50-digit optimum (tests/lexmp.py).
+
+    Only where that check certifies itself (else the double-precision reference stands, as in
+    tests/test_fuzz_properties.py). The criterion is unchanged; only the reference is exact.
+    Then the exact optimum is rounded to double and its levels evaluated in exact arithmetic:
+    when even that point misses the criterion the case is beyond double precision, and a solver
+    is *unrepresentable* there (not exact, not wrong) when its first missed level is not before
+    the rounded optimum's and, at the same level, it is no farther from the optimum than that
+    point (docs/numerics.md §6)."""
+    lexmp = _lexmp()
+    if lexmp is None:
+        return
+    exact = lexmp.solve(bounds)
+    if not exact.certified:
+        return
+    want = exact.residuals
+    rounded = lexmp.exact_residuals(bounds, exact.x)
+    k_r = F.first_wrong_level(rounded, want)
+    note = "" if k_r is None else _how_far(k_r, rounded[k_r], want[k_r])
+    for row, residuals in zip(case_rows, got, strict=True):
+        if row["outcome"] not in ("exact", "wrong"):
+            continue
+        row["judged_by"] = "lexmp"
+        k = F.first_wrong_level(residuals, want)
+        row["first_wrong"] = "" if k is None else k
+        if k is None:
+            row["outcome"] = "exact"
+        elif k_r is not None and (
+            k > k_r or (k == k_r and abs(residuals[k] - want[k]) <= abs(rounded[k] - want[k]))
+        ):
+            row["outcome"], row["note"] = "unrepresentable", note
+        else:
+            row["outcome"] = "wrong"
+            row["note"] = note
+
+
+def _how_far(k: int, got: float, want: float) -> str:
+    allowed = 1e-8 * abs(want) + 1e-10  # fuzz_cases.exact
+    return (
+        f"rounded optimum: level {k} ‖w‖² {got:.3g} vs {want:.3g} "
+        f"({abs(got - want) / allowed:.3g}× the criterion)"
+    )
 
 
 def table(rows: list[dict]) -> str:
@@ -137,23 +221,51 @@ def table(rows: list[dict]) -> str:
             cell["fallback"] += int(r["fallback"])
             if r["ms"] != "":
                 times[key].append(float(r["ms"]))
-    head = "| solver | class | cases | exact | wrong | raised | fallback | median ms |"
-    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|"]
+    head = (
+        "| solver | class | cases | exact | wrong | unrepresentable | raised | fallback "
+        "| median ms |"
+    )
+    lines = [head, "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for b in solvers:
         for name in classes:
             lines.append(_row(b, name, cells[(b, name)], times[(b, name)]))
         lines.append(_row(f"**{b}**", "**all**", cells[(b, None)], times[(b, None)]))
     skipped = sum(r["outcome"] == "uncertified" for r in rows)
     judged = len({(r["class"], r["seed"]) for r in rows if r["outcome"] != "uncertified"})
-    lines.append(f"\nCases judged: {judged}; reference not certified (not judged): {skipped}")
+    settled = len({(r["class"], r["seed"]) for r in rows if r.get("judged_by") == "lexmp"})
+    lines.append(
+        f"\nCases judged: {judged} ({settled} settled by the 50-digit optimum); "
+        f"reference not certified (not judged): {skipped}"
+    )
+    lines += _case_list(rows)
     return "\n".join(lines)
+
+
+def _case_list(rows: list[dict]) -> list[str]:
+    """One line per case not exact on some solver: who, at which level, and the rounded
+    optimum's own distance when the case is beyond double precision."""
+    cases: dict = defaultdict(list)
+    notes: dict = {}
+    for r in rows:
+        if r["outcome"] in ("wrong", "unrepresentable", "raised"):
+            key = (r["class"], r["seed"])
+            cases[key].append(f"{r['solver']} {r['outcome']} {r['first_wrong']}".rstrip())
+            if r.get("note"):
+                notes[key] = r["note"]
+    lines = (
+        ["", "Cases not exact on some solver (solver outcome first-wrong-level):"] if cases else []
+    )
+    for (name, seed), what in cases.items():
+        extra = f"; {notes[(name, seed)]}" if (name, seed) in notes else ""
+        lines.append(f"* {name} {seed}: {', '.join(what)}{extra}")
+    return lines
 
 
 def _row(b, name, cell, ts) -> str:
     med = f"{statistics.median(ts):.2f}" if ts else "–"
     return (
         f"| {b} | {name} | {cell['cases']} | {cell['exact']} | {cell['wrong']} | "
-        f"{cell['raised']} | {cell['fallback']} | {med} |"
+        f"{cell['unrepresentable']} | {cell['raised']} | {cell['fallback']} | {med} |"
     )
 
 

@@ -32,8 +32,24 @@ PROXIMAL_EPS = 1e-12
 
 
 @njit(cache=True)
-def _tol(tol, bound):  # pragma: no cover - compiled
-    return tol * (1.0 + abs(bound))
+def _norm(y):  # pragma: no cover - compiled
+    """``‖y‖`` (the scale of the round-off of ``J_i y``: docs/numerics.md §1)."""
+    return np.sqrt(np.sum(y**2))
+
+
+@njit(cache=True)
+def _row_norm(J, i):  # pragma: no cover - compiled
+    s = 0.0
+    for c in range(J.shape[1]):
+        s += J[i, c] * J[i, c]
+    return np.sqrt(s)
+
+
+@njit(cache=True)
+def _tol(tol, J, i, y_norm):  # pragma: no cover - compiled
+    """``tol · ‖J_i‖ · ‖ẏ‖``: the numpy cascade's test of unit rows against ``tol · ‖ẏ‖``
+    (docs/numerics.md §1) on the kernel's rows with their own norms. Bounds do not enter it."""
+    return tol * _row_norm(J, i) * y_norm
 
 
 @njit(cache=True)
@@ -79,17 +95,22 @@ def _restrict(J, rows, Z, rank_tol, roundoff_tol):  # pragma: no cover - compile
 
 @njit(cache=True)
 def _locks_feasible(J, y, gidx, ng, glo, gup, tol):  # pragma: no cover - compiled
+    yn = _norm(y)
     for a in range(ng):
         i = gidx[a]
         v = _row_dot(J, i, y)
-        if v < glo[i] - _tol(tol, glo[i]) or v > gup[i] + _tol(tol, gup[i]):
+        t = _tol(tol, J, i, yn)
+        if v < glo[i] - t or v > gup[i] + t:
             return False
     return True
 
 
 @njit(cache=True)
-def _eq_lstsq(B, rhs, E, e, mu, rank_tol):  # pragma: no cover - compiled
+def _eq_lstsq(B, rhs, norms, E, e, mu, rank_tol):  # pragma: no cover - compiled
     """``min ½‖B z − rhs‖² + ½μ‖z‖²`` s.t. ``E z = e`` (min-norm); returns ``(z, ν, gap, scale)``.
+
+    ``norms``: the norms of the rows ``B`` was projected from; the rank of ``B`` is decided on
+    ``B / norms`` (a row of norm 1e-6 next to rows of norm 1e3 is not "dependent").
 
     ``E = Q R Πᵀ``-factorized through ``Eᵀ``: ``z = z_p + N u`` with ``z_p`` the min-norm
     particular solution and ``N`` the nullspace basis; ``ν`` solves ``Eᵀ ν = ∇`` on the pivot
@@ -114,7 +135,7 @@ def _eq_lstsq(B, rhs, E, e, mu, rank_tol):  # pragma: no cover - compiled
         k = 0
         zp = np.zeros(r)
         N = np.eye(r)
-    u, _, _ = min_norm_lstsq(B @ N, rhs - B @ zp, mu, rank_tol, np.ones(B.shape[0]))
+    u, _, _ = min_norm_lstsq(B @ N, rhs - B @ zp, mu, rank_tol, norms)
     z = zp + N @ u
     res = B @ z - rhs
     g = B.T @ res + mu * z
@@ -144,10 +165,11 @@ def _eq_lstsq(B, rhs, E, e, mu, rank_tol):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final):  # pragma: no cover
-    """Rows ``B = J_S Z`` and ``rhs = target − J_S x`` of the guess's least-squares pieces."""
+    """Rows ``B = J_S Z``, ``rhs = target − J_S x`` of the guess's least-squares pieces, and
+    the norms ``‖J_i‖`` of those rows (every rank decision is made on unit rows)."""
     r = Z.shape[1]
     if final:  # min ‖ẏ‖² over x + Z z  ⇔  min ‖z + Zᵀx‖² (Z orthonormal)
-        return np.eye(r), -(Z.T @ x)
+        return np.eye(r), -(Z.T @ x), np.ones(r)
     rows = np.empty(b - a, dtype=np.int64)
     target = np.empty(b - a)
     nb = 0
@@ -159,9 +181,12 @@ def _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final):  # pragma: no
             nb += 1
     B = _rows_times(J, rows[:nb], Z)
     rhs = np.empty(nb)
+    norms = np.empty(nb)
     for t in range(nb):
         rhs[t] = target[t] - _row_dot(J, rows[t], x)
-    return B, rhs
+        nrm = _row_norm(J, rows[t])
+        norms[t] = nrm if nrm > 0.0 else 1.0
+    return B, rhs, norms
 
 
 @njit(cache=True)
@@ -195,9 +220,15 @@ def _eqp(
     Returns ``(z, ν, gap, scale)`` with ``ν`` per lock (0 for locks not held); see
     :func:`_eq_lstsq`. Held locks enter as unit rows (``E = GZ/‖GZ‖``). The proximal term is
     folded in by the shift ``z = z' + c₀``, ``c₀ = ε·center/(μ + ε)``: it makes every working
-    set's solution unique, which the primal active set's descent argument needs.
+    set's solution unique, which the primal active set's descent argument needs. ε is taken
+    relative to the lightest least-squares row's weight ``‖J_i‖²`` (never above ε itself): an
+    absolute ε = 1e-12 weighed as much as a row of norm 1.2e-6, whose part of the answer each
+    solve then damped by half, and the level stopped with that row violated by its whole
+    target (fuzz ``scaled`` 5000109).
     """
-    B, rhs = _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final)
+    B, rhs, norms = _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final)
+    if eps > 0.0 and norms.size:
+        eps = eps * min(1.0, norms.min() ** 2)
     held = np.empty(ng, dtype=np.int64)
     p = 0
     for t in range(ng):
@@ -212,7 +243,7 @@ def _eqp(
         E[q] = GZ[t] / gn[t]
         e[q] = ((glo[i] if gs[t] < 0 else gup[i]) - gx[t]) / gn[t]
     c0 = (eps / (mu + eps)) * center if eps > 0.0 else np.zeros(Z.shape[1])
-    z, nu, gap, scale = _eq_lstsq(B, rhs - B @ c0, E, e - E @ c0, mu + eps, rank_tol)
+    z, nu, gap, scale = _eq_lstsq(B, rhs - B @ c0, norms, E, e - E @ c0, mu + eps, rank_tol)
     z = z + c0
     nu_all = np.zeros(ng)
     for q in range(p):
@@ -233,27 +264,108 @@ def _certified(
     rank_tol, feas_tol, dual_tol = tols[0], tols[1], tols[2]
     if gap > dual_tol:
         return False
+    yn = _norm(y)
     if not final:
         for i in range(a, b):
             if kind[i] != 2:
                 continue
             v = _row_dot(J, i, y)
             s = side[i - a]
-            tl, tu = _tol(feas_tol, lo[i]), _tol(feas_tol, up[i])
-            if s == 0 and (v < lo[i] - tl or v > up[i] + tu):
+            tl = _tol(feas_tol, J, i, yn)
+            if s == 0 and (v < lo[i] - tl or v > up[i] + tl):
                 return False
-            if (s < 0 and v > lo[i] + tl) or (s > 0 and v < up[i] - tu):
+            if (s < 0 and v > lo[i] + tl) or (s > 0 and v < up[i] - tl):
                 return False
     for t in range(ng):
         if gs[t] == 0:
             if gn[t] > rank_tol:
-                v = _row_dot(J, gidx[t], y)
                 i = gidx[t]
-                if v < glo[i] - _tol(feas_tol, glo[i]) or v > gup[i] + _tol(feas_tol, gup[i]):
+                v = _row_dot(J, i, y)
+                tl = _tol(feas_tol, J, i, yn)
+                if v < glo[i] - tl or v > gup[i] + tl:
                     return False
         elif nu[t] * gs[t] > dual_tol * scale:  # lower bound: ν ≥ 0; upper bound: ν ≤ 0
             return False
     return True
+
+
+@njit(cache=True)
+def _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, z):  # pragma: no cover - compiled
+    """``(‖B z − rhs‖² + μ‖z‖², (‖B‖‖z‖ + ‖rhs‖)²)`` on the least-squares rows of the working
+    set ``side``: the objective and the size of its round-off."""
+    B, rhs, _ = _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final)
+    res = B @ z - rhs
+    size = (np.sqrt(np.sum(B**2)) * _norm(z) + _norm(rhs)) ** 2
+    return np.sum(res**2) + mu * np.sum(z**2), size
+
+
+@njit(cache=True)
+def _released_row(
+    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, nu, scale, tols,
+    final, z,
+):  # pragma: no cover - compiled  # fmt: skip
+    """A held row to release by the objective (docs/numerics.md §2 step 7): ``q`` for level row
+    ``a + q``, ``b − a + t`` for held lock ``t``, or −1.
+
+    The multiplier test is normwise: a row on an outside piece whose residual has the wrong
+    sign by less than its tolerance hides a better point when a row weighted 1e-12 of the others
+    pays for holding it (fuzz ``scaled`` 5000109: a row of norm 1.2e-6 left violated by its
+    whole target, level ‖w‖² 4e-11 instead of 2e-26, and the next level 1e21 off). Each held row
+    whose residual has the wrong sign beyond the round-off of its value (``n · eps · ‖J_i‖ ·
+    ‖ẏ‖``, the resolution of ``ẏ``) is tried: it is released when the working-set
+    minimiser without it puts the row inside its bounds and lowers the objective by more than
+    round-off (``lstsq_rcond`` relative, as :func:`hqp.active_set.no_gain`). Held locks the
+    same, by the sign of their multiplier ν beyond ``roundoff_tol`` times the gradient's scale
+    (a lock held by the pull of a row of norm 1e-5, fuzz ``scaled`` 5000039: ν = 2e-12).
+    Candidates within round-off are not tried: on UVMS-like stacks every one seen was (rows
+    1e-16 relative, multipliers ≤ 6e-15), and trying them cost a sixth more solves.
+    """
+    if final:
+        return -1
+    rcond = tols[5]
+    base, size = -1.0, 0.0
+    y = x + Z @ z
+    resolution = J.shape[1] * np.finfo(np.float64).eps * _norm(y)  # of ẏ, as hqp/refine.py
+    for q in range(b - a):
+        s = side[q]
+        if s == 0:
+            continue
+        i = a + q
+        bound = up[i] if s > 0 else lo[i]
+        if (_row_dot(J, i, y) - bound) * s >= -resolution * _row_norm(J, i):
+            continue
+        if base < 0.0:
+            base, size = _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, z)
+        side[q] = 0
+        zt, _, _, _ = _eqp(
+            J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs,
+            tols[0], final, 0.0, z,
+        )  # fmt: skip
+        side[q] = s
+        v = _row_dot(J, i, x + Z @ zt)
+        side[q] = 0  # inside its bounds the released row's term is 0
+        new, _ = _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, zt)
+        side[q] = s
+        if lo[i] <= v <= up[i] and base - new > rcond * base + rcond**2 * size:
+            return q
+    for t in range(ng):  # lower bound: ν ≥ 0; upper bound: ν ≤ 0; round-off: roundoff_tol
+        if gs[t] == 0 or nu[t] * gs[t] <= tols[3] * scale:
+            continue
+        if base < 0.0:
+            base, size = _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, z)
+        s = gs[t]
+        gs[t] = 0
+        zt, _, _, _ = _eqp(
+            J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs,
+            tols[0], final, 0.0, z,
+        )  # fmt: skip
+        gs[t] = s
+        i = gidx[t]
+        v = _row_dot(J, i, x + Z @ zt)
+        new, _ = _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, zt)
+        if glo[i] <= v <= gup[i] and base - new > rcond * base + rcond**2 * size:
+            return b - a + t
+    return -1
 
 
 @njit(cache=True)
@@ -357,6 +469,15 @@ def _primal_active_set(
                     if bad > worst:
                         worst, drop_row, drop_lock = bad, -1, t
             z, w = zs, ws
+            if drop_row < 0 and drop_lock < 0:
+                q = _released_row(
+                    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs,
+                    nu, scale, tols, final, z,
+                )  # fmt: skip
+                if q >= m:
+                    drop_lock = q - m
+                else:
+                    drop_row = q
             if drop_row < 0 and drop_lock < 0:
                 return True, z
             if drop_row >= 0:

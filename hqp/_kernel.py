@@ -33,7 +33,9 @@ from ._active_set import (
     _certified,
     _eqp,
     _locks_feasible,
+    _norm,
     _primal_active_set,
+    _released_row,
     _restrict,
     _row_dot,
     _rows_times,
@@ -59,16 +61,20 @@ def _lock(
     """Lock level rows ``a:b`` at ``x``: pinned rows into ``Z``, the others as inequalities.
 
     Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them)
-    and, after an active-set solve, rows with ``|w| > active_tol``. Returns ``(Z, ng, dropped)``.
+    and, after an active-set solve, rows with a slack ``|w| > active_tol · ‖J_i‖ · ‖ẏ‖`` (the
+    numpy cascade's test of unit rows, docs/numerics.md §2 step 9: an absolute test pinned a
+    row of norm 6e-6 left violated by 1.7e-7 — fuzz ``scaled`` 77000425). Returns
+    ``(Z, ng, dropped)``.
     """
     pinned = np.empty(b - a, dtype=np.int64)
     npin = 0
+    xn = _norm(x)
     for i in range(a, b):
         if kind[i] == 3 or (closed_form and kind[i] <= 1):
             continue
         v = _row_dot(J, i, x)
         w = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
-        if kind[i] <= 1 or (not closed_form and abs(w) > active_tol):
+        if kind[i] <= 1 or (not closed_form and abs(w) > _tol(active_tol, J, i, xn)):
             pinned[npin] = i
             npin += 1
         else:
@@ -152,6 +158,11 @@ def _solve_level(
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
         )
+        if ok:  # the warm set hides no better point behind a normwise multiplier test
+            ok = _released_row(
+                J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, nu,
+                scale, tols, final, z,
+            ) < 0  # fmt: skip
         if ok and damped and mu == 0.0 and not final:  # a face of optima (hqp/_warm_set.py)
             ok = unique_optimum(J, kind, a, b, side, Z, rank_tol) or closest_point(
                 J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx[:ng], gs, tols
@@ -264,9 +275,10 @@ def solve(
     memo (:mod:`hqp._closed_form`), consulted when ``use_memo`` (always refreshed).
 
     ``eq[i]`` is 1 for an equality row (:func:`row_kinds` derives the kinds).
-    ``tols = (rank_tol, feasibility_tol, dual_tol, roundoff_tol, active_tol)``; ``dropped`` (levels)
-    receives the directions each level dropped below ``rank_tol``; ``side`` (rows) and ``gside``
-    (levels + 1 × rows) hold the active-set guesses, read when ``warm`` and always rewritten.
+    ``tols = (rank_tol, feasibility_tol, dual_tol, roundoff_tol, active_tol, lstsq_rcond)``;
+    ``dropped`` (levels) receives the directions each level dropped below ``rank_tol``; ``side``
+    (rows) and ``gside`` (levels + 1 × rows) hold the active-set guesses, read when ``warm``
+    and always rewritten.
     """
     feas_tol = tols[1]
     M, n = J.shape
@@ -302,10 +314,12 @@ def solve(
                 J, lo, eq[:m_eq], x, Z, mu_k, tols, k, mf, mi, use_memo
             )
         feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)
+        cn = _norm(cand)
         for i in range(a, b):
             if feasible and kind[i] == 2:
                 v = _row_dot(J, i, cand)
-                if v < lo[i] - _tol(feas_tol, lo[i]) or v > up[i] + _tol(feas_tol, up[i]):
+                t = _tol(feas_tol, J, i, cn)
+                if v < lo[i] - t or v > up[i] + t:
                     feasible = False
         if feasible:
             x[:] = cand

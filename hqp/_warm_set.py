@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from . import _jit_cache
-from ._active_set import _rows_times
+from ._active_set import _norm, _rows_times, _tol
 from ._linalg import back_substitution, pivoted_qr
 
 
@@ -82,6 +82,7 @@ def closest_point(J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx, gs, tols):  # 
     rows = np.empty(b - a + gidx.size, dtype=np.int64)
     sign = np.zeros(b - a + gidx.size, dtype=np.int64)
     p = 0
+    yn = _norm(y)
     for i in range(a, b):
         s = side[i - a]
         if kind[i] <= 1 or (kind[i] == 2 and s != 0):
@@ -91,7 +92,7 @@ def closest_point(J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx, gs, tols):  # 
                 for c in range(J.shape[1]):
                     v += J[i, c] * y[c]
                 w = v - up[i] if s > 0 else v - lo[i]
-                if abs(w) <= active_tol:
+                if abs(w) <= _tol(active_tol, J, i, yn):
                     sign[p] = -s  # upper (s = +1): γ ≤ 0; lower: γ ≥ 0
             p += 1
     first_lock = p

@@ -1,9 +1,10 @@
 """Every tolerance of the cascaded QP in one frozen settings object (docs/numerics.md).
 
 ``CascadeQP(backend, numerics=CascadeNumerics(...))`` sets them per solver. All tolerances are
-*relative*: a test on a row compares against the row's own scale (its norm times ‖ẏ‖ plus its
-bound), and a rank decision compares singular values of row-normalised matrices, so that
-multiplying a task's rows and bounds by 10⁶ changes no decision.
+*relative*: a test on a row compares against the row's own scale (its norm times ‖ẏ‖; bounds do
+not enter it), and a rank decision compares singular values of row-normalised matrices, so that
+multiplying a task's rows and bounds by 10⁶ changes no decision. The numpy cascade and the
+compiled kernel apply the same rules (docs/numerics.md §2).
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ class CascadeNumerics:
         polish_active_tols: distances to a bound (relative) under which a backend's answer is
             taken to reveal an active row; tried in turn until the guess is certified.
         lstsq_rcond: pivots of a least-squares QR below ``lstsq_rcond · |R₀₀|`` are round-off
-            (rows of norm 1e-6 next to rows of norm 1e6 stay well above it).
+            (rows of norm 1e-6 next to rows of norm 1e6 stay well above it); so is an objective
+            gain below ``lstsq_rcond`` relative (releasing a held row by the objective).
         max_active_set_iterations: iteration cap of hqp's own active-set solver (per variable
             and row; it is finite with Bland's rule, the cap only guards against round-off).
     """

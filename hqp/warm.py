@@ -142,7 +142,8 @@ class KernelCascade:
         self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
         s = solver
         self._tols = np.array(  # the kernel's tolerances, by position (hqp/_kernel.py)
-            [s.rank_tol, s.feasibility_tol, DUAL_TOL, s.numerics.roundoff_tol, s.active_tol]
+            [s.rank_tol, s.feasibility_tol, DUAL_TOL, s.numerics.roundoff_tol, s.active_tol,
+             s.numerics.lstsq_rcond]
         )
         self._active_tol = float(s.active_tol)
         self._damping = float(s.damping)

@@ -14,6 +14,7 @@ needs no multiplier test (nothing is below 0).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 
 import lexref as L
 import mpmath as mp
@@ -28,6 +29,25 @@ RANK_RTOL = mp.mpf(10) ** -35
 class MpLevels:
     residuals: list[float]  # ‖w_k‖² per level
     certified: bool  # every level's KKT conditions hold in 50 digits
+    x: np.ndarray  # the last level's optimum (a lexicographic optimum), rounded to double
+
+
+def exact_residuals(levels, x) -> list[float]:
+    """Per-level ‖w_k‖² of the double-precision point ``x``, in exact rational arithmetic
+    (:mod:`fractions`: the data and ``x`` are doubles, so every product and sum is exact), then
+    rounded once to double. The yardstick of "can any double meet the criterion here"."""
+    xf = [Fraction(float(v)) for v in x]
+    out = []
+    for A, lo, hi in levels:
+        total = Fraction(0)
+        for i in range(A.shape[0]):
+            y = sum((Fraction(float(a)) * v for a, v in zip(A[i], xf, strict=True)), Fraction(0))
+            if np.isfinite(hi[i]) and y > Fraction(float(hi[i])):
+                total += (y - Fraction(float(hi[i]))) ** 2
+            elif np.isfinite(lo[i]) and y < Fraction(float(lo[i])):
+                total += (y - Fraction(float(lo[i]))) ** 2
+        out.append(float(total))
+    return out
 
 
 def _replay(levels) -> list[np.ndarray]:
@@ -118,6 +138,7 @@ def _solve(levels) -> MpLevels:
     pins: list[tuple[list, mp.mpf]] = []  # rows held at their optimal value
     locks: list[tuple[list, mp.mpf, mp.mpf]] = []  # inequality rows met with zero slack
     out, certified = [], True
+    last = mp.matrix(n, 1)
     for (A, lo, hi), xk in zip(levels, xs, strict=True):
         nr = L._norms(A) if A.size else np.zeros(0)
         tol = L.ACTIVE_RTOL * (np.linalg.norm(xk) + 1e-14)
@@ -158,7 +179,8 @@ def _solve(levels) -> MpLevels:
         out.append(float(wk))
         pins += [(row, _dot(row, x)) for row in new_pins]
         locks += new_locks
-    return MpLevels(out, bool(certified))
+        last = x
+    return MpLevels(out, bool(certified), np.array([float(last[j]) for j in range(n)]))
 
 
 def _level(ls, held, n):
