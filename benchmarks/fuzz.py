@@ -135,7 +135,7 @@ def run(n_cases: int, backends: list[str], seed: int, classes: list[str], out=No
                 got.append(residuals)
             case_rows.append(row)
         if any(r["outcome"] == "wrong" for r in case_rows):
-            _settle(F, F.to_bounds(levels, F.n_vars(levels)), case_rows, got)
+            _settle(F, F.to_bounds(levels, F.n_vars(levels)), case_rows, got, ref.x)
         rows += case_rows
         if writer is not None:
             writer.writerows(case_rows)
@@ -160,7 +160,7 @@ def _judge(F, solver, tasks, want) -> tuple[dict, list | None]:
     return judged, list(sol.residuals)
 
 
-def _settle(F, bounds, case_rows, got) -> None:
+def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
     """Re-judge a case some solver got *wrong* against the 50-digit optimum (tests/lexmp.py).
 
     Only where that check certifies itself (else the double-precision reference stands, as in
@@ -169,7 +169,10 @@ def _settle(F, bounds, case_rows, got) -> None:
     when even that point misses the criterion the case is beyond double precision, and a solver
     is *unrepresentable* there (not exact, not wrong) when its first missed level is not before
     the rounded optimum's and, at the same level, it is no farther from the optimum than that
-    point (docs/numerics.md §6)."""
+    point (docs/numerics.md §6). The double-precision reference's own point ``ref_x`` is a
+    double too: when it meets the criterion (exact arithmetic) the case is representable, even
+    if the rounded optimum is not (``scaled`` 77000466: level 0 2.6e-10 rounded, 0 at
+    ``ref_x``)."""
     lexmp = _lexmp()
     if lexmp is None:
         return
@@ -179,6 +182,11 @@ def _settle(F, bounds, case_rows, got) -> None:
     want = exact.residuals
     rounded = lexmp.exact_residuals(bounds, exact.x)
     k_r = F.first_wrong_level(rounded, want)
+    if k_r is not None and ref_x is not None:
+        at_ref = lexmp.exact_residuals(bounds, ref_x)
+        k_ref = F.first_wrong_level(at_ref, want)
+        if k_ref is None or k_ref > k_r:  # a double that does better than the rounded optimum
+            rounded, k_r = at_ref, k_ref
     note = "" if k_r is None else _how_far(k_r, rounded[k_r], want[k_r])
     for row, residuals in zip(case_rows, got, strict=True):
         if row["outcome"] not in ("exact", "wrong"):

@@ -99,8 +99,10 @@ def _locks_feasible(J, y, gidx, ng, glo, gup, tol):  # pragma: no cover - compil
     for a in range(ng):
         i = gidx[a]
         v = _row_dot(J, i, y)
-        t = _tol(tol, J, i, yn)
-        if v < glo[i] - t or v > gup[i] + t:
+        # the tolerance (a row norm) only for a row outside its bounds at all: fast path
+        if (v < glo[i] and v < glo[i] - _tol(tol, J, i, yn)) or (
+            v > gup[i] and v > gup[i] + _tol(tol, J, i, yn)
+        ):
             return False
     return True
 
@@ -271,6 +273,11 @@ def _certified(
                 continue
             v = _row_dot(J, i, y)
             s = side[i - a]
+            # where the row lies in its named piece, no tolerance (a row norm) is needed
+            if s == 0 and (lo[i] <= v <= up[i]):
+                continue
+            if (s < 0 and v <= lo[i]) or (s > 0 and v >= up[i]):
+                continue
             tl = _tol(feas_tol, J, i, yn)
             if s == 0 and (v < lo[i] - tl or v > up[i] + tl):
                 return False
@@ -281,6 +288,8 @@ def _certified(
             if gn[t] > rank_tol:
                 i = gidx[t]
                 v = _row_dot(J, i, y)
+                if glo[i] <= v <= gup[i]:
+                    continue
                 tl = _tol(feas_tol, J, i, yn)
                 if v < glo[i] - tl or v > gup[i] + tl:
                     return False
@@ -302,7 +311,7 @@ def _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, z):  # pragma: no c
 @njit(cache=True)
 def _released_row(
     J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, nu, scale, tols,
-    final, z,
+    final, z, y,
 ):  # pragma: no cover - compiled  # fmt: skip
     """A held row to release by the objective (docs/numerics.md §2 step 7): ``q`` for level row
     ``a + q``, ``b − a + t`` for held lock ``t``, or −1.
@@ -324,7 +333,6 @@ def _released_row(
         return -1
     rcond = tols[5]
     base, size = -1.0, 0.0
-    y = x + Z @ z
     resolution = J.shape[1] * np.finfo(np.float64).eps * _norm(y)  # of ẏ, as hqp/refine.py
     for q in range(b - a):
         s = side[q]
@@ -472,7 +480,7 @@ def _primal_active_set(
             if drop_row < 0 and drop_lock < 0:
                 q = _released_row(
                     J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs,
-                    nu, scale, tols, final, z,
+                    nu, scale, tols, final, z, x + Z @ z,
                 )  # fmt: skip
                 if q >= m:
                     drop_lock = q - m

@@ -74,7 +74,7 @@ def _lock(
             continue
         v = _row_dot(J, i, x)
         w = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
-        if kind[i] <= 1 or (not closed_form and abs(w) > _tol(active_tol, J, i, xn)):
+        if kind[i] <= 1 or (not closed_form and w != 0.0 and abs(w) > _tol(active_tol, J, i, xn)):
             pinned[npin] = i
             npin += 1
         else:
@@ -161,7 +161,7 @@ def _solve_level(
         if ok:  # the warm set hides no better point behind a normwise multiplier test
             ok = _released_row(
                 J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, nu,
-                scale, tols, final, z,
+                scale, tols, final, z, y,
             ) < 0  # fmt: skip
         if ok and damped and mu == 0.0 and not final:  # a face of optima (hqp/_warm_set.py)
             ok = unique_optimum(J, kind, a, b, side, Z, rank_tol) or closest_point(
@@ -318,8 +318,9 @@ def solve(
         for i in range(a, b):
             if feasible and kind[i] == 2:
                 v = _row_dot(J, i, cand)
-                t = _tol(feas_tol, J, i, cn)
-                if v < lo[i] - t or v > up[i] + t:
+                if (v < lo[i] and v < lo[i] - _tol(feas_tol, J, i, cn)) or (
+                    v > up[i] and v > up[i] + _tol(feas_tol, J, i, cn)
+                ):
                     feasible = False
         if feasible:
             x[:] = cand

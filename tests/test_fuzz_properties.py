@@ -179,3 +179,44 @@ def test_the_fuzz_benchmark_outside_a_checkout_stops_with_a_clear_message(monkey
     here = os.path.dirname(os.path.abspath(__file__))
     monkeypatch.setenv("HQP_FUZZ_TESTS", here)
     assert str(fuzz.tests_dir()) == here
+
+
+class _Exact:
+    """A stand-in for tests/lexmp.py: the 50-digit optimum of a two-level case whose level 0
+    its correctly rounded double misses by 60× the criterion (``6e-9`` against ``0``)."""
+
+    def __init__(self, rounded):
+        self.rounded = rounded
+
+    def solve(self, bounds):
+        from types import SimpleNamespace
+
+        return SimpleNamespace(certified=True, residuals=[0.0, 1.0], x=np.zeros(2))
+
+    def exact_residuals(self, bounds, x):
+        return self.rounded
+
+
+@pytest.mark.parametrize(
+    "rounded, got, outcome",
+    [
+        ([6e-9, 1.0], [5e-9, 1.0], "unrepresentable"),  # nearer than the rounded optimum
+        ([6e-9, 1.0], [7e-9, 1.0], "wrong"),  # farther than it
+        ([6e-9, 1.0], [0.0, 3.0], "unrepresentable"),  # meets level 0 where it cannot
+        ([6e-9, 1.0], [0.0, 1.0], "exact"),
+        ([0.0, 1.0], [5e-9, 1.0], "wrong"),  # the rounded optimum meets the criterion
+    ],
+)
+def test_the_fuzz_benchmark_excuses_only_levels_double_precision_cannot_meet(
+    monkeypatch, rounded, got, outcome
+):
+    """A solver is *unrepresentable* (neither exact nor wrong) only where the exact optimum
+    rounded to double misses the criterion too, and it is no farther than that point."""
+    from hqp.bench import fuzz
+
+    monkeypatch.setattr(fuzz, "_lexmp", lambda: _Exact(rounded))
+    row = {"outcome": "wrong", "first_wrong": 0, "judged_by": "lexref", "note": ""}
+    fuzz._settle(F, [], [row], [got])
+    assert row["outcome"] == outcome
+    assert row["judged_by"] == "lexmp"
+    assert ("rounded optimum" in row["note"]) == (rounded[0] != 0.0 and outcome != "exact")
