@@ -34,14 +34,13 @@ from ._active_set import (
     _eqp,
     _locks_feasible,
     _norm,
-    _primal_active_set,
-    _released_row,
     _restrict,
     _row_dot,
     _rows_times,
     _tol,
 )
 from ._closed_form import closed_form_step
+from ._primal_set import _primal_active_set, _released_row
 from ._warm_set import _warm_guess, closest_point, unique_optimum
 
 OK = 0
@@ -60,12 +59,8 @@ def _lock(
 ):  # pragma: no cover - compiled
     """Lock level rows ``a:b`` at ``x``: pinned rows into ``Z``, the others as inequalities.
 
-    Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them)
-    and, after an active-set solve, rows with a slack ``|w| > active_tol · ‖J_i‖ · ‖ẏ‖`` (the
-    numpy cascade's test of unit rows, docs/numerics.md §2 step 9: an absolute test pinned a
-    row of norm 6e-6 left violated by 1.7e-7 — fuzz ``scaled`` 77000425). Returns
-    ``(Z, ng, dropped)``.
-    """
+    Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them),
+    after an active-set solve rows with ``|w| > active_tol · ‖J_i‖ · ‖ẏ‖``: ``(Z, ng, dropped)``"""
     pinned = np.empty(b - a, dtype=np.int64)
     npin = 0
     xn = _norm(x)
@@ -158,11 +153,8 @@ def _solve_level(
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
         )
-        if ok:  # the warm set hides no better point behind a normwise multiplier test
-            ok = _released_row(
-                J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, nu,
-                scale, tols, final, z, y,
-            ) < 0  # fmt: skip
+        ok = ok and _released_row(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn,
+                                  gx, side, gs, nu, scale, tols, final, z, y) < 0  # fmt: skip
         if ok and damped and mu == 0.0 and not final:  # a face of optima (hqp/_warm_set.py)
             ok = unique_optimum(J, kind, a, b, side, Z, rank_tol) or closest_point(
                 J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx[:ng], gs, tols

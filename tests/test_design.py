@@ -20,7 +20,7 @@ KNOWN_LONG = {
     # spells out its arguments and work arrays; split further, it would copy them per call
     "hqp/_kernel.py:_solve_level",
     "hqp/_kernel.py:solve",
-    "hqp/_active_set.py:_primal_active_set",
+    "hqp/_primal_set.py:_primal_active_set",
     "hqp/_linalg.py:pivoted_qr",
 }
 KNOWN_CYCLES: set[frozenset[str]] = set()

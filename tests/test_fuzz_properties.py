@@ -49,9 +49,9 @@ def _solve_all(levels):
 
 
 #: Classes where the fuzz benchmark still measures rare wrong levels (docs/numerics.md, §6:
-#: about 2 cases in 1000 of these classes after the fixes of that page — rows weighted 1e-6
-#: next to 1e6 whose level optimum double precision cannot place, a certificate tolerance of a
-#: higher level that moves a lower one by 1e-8, and the compiled kernel's absolute tests).
+#: a few cases in 1000 of these classes after the fixes of that page — rows weighted 1e-6
+#: next to 1e6 whose level optimum double precision barely places, and a certificate tolerance
+#: of a higher level that moves a lower one by 1e-8).
 #: Disagreements with the double-precision reference are settled in 50 digits first
 #: (:func:`_settled_in_50_digits`). Their examples run and are reported (all pass on the fixed
 #: seeds), but a failure on fresh seeds does not fail CI.
