@@ -130,9 +130,9 @@ def run(n_cases: int, backends: list[str], seed: int, classes: list[str], out=No
                 row["outcome"] = "uncertified"
                 got.append(None)
             else:
-                judged, residuals = _judge(F, solver, tasks, ref.residuals)
+                judged, x = _judge(F, solver, tasks, ref.residuals)
                 row.update(judged)
-                got.append(residuals)
+                got.append(x)
             case_rows.append(row)
         if any(r["outcome"] == "wrong" for r in case_rows):
             _settle(F, F.to_bounds(levels, F.n_vars(levels)), case_rows, got, ref.x)
@@ -143,7 +143,8 @@ def run(n_cases: int, backends: list[str], seed: int, classes: list[str], out=No
     return rows
 
 
-def _judge(F, solver, tasks, want) -> tuple[dict, list | None]:
+def _judge(F, solver, tasks, want) -> tuple[dict, object]:
+    """Outcome against the double-precision reference, and the answer ``x`` (None if raised)."""
     t0 = time.perf_counter()
     try:
         sol = solver.solve(tasks)
@@ -157,14 +158,17 @@ def _judge(F, solver, tasks, want) -> tuple[dict, list | None]:
         "fallback": int(bool(sol.fallbacks)),
         "ms": f"{ms:.3f}",
     }
-    return judged, list(sol.residuals)
+    return judged, sol.x
 
 
 def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
     """Re-judge a case some solver got *wrong* against the 50-digit optimum (tests/lexmp.py).
 
     Only where that check certifies itself (else the double-precision reference stands, as in
-    tests/test_fuzz_properties.py). The criterion is unchanged; only the reference is exact.
+    tests/test_fuzz_properties.py). The criterion is unchanged; only the reference is exact, and
+    each solver's answer ``x`` is evaluated exactly too (``Solution.residuals`` are computed in
+    double: a row of norm 1.6e6 at ‖ẏ‖ = 2.8e5 carries an error of ~1e-4 in its residual, which
+    made a level of ‖w‖² 5.6e-11 read 1.4e-9 on ``scaled`` 5000209).
     Then the exact optimum is rounded to double and its levels evaluated in exact arithmetic:
     when even that point misses the criterion the case is beyond double precision, and a solver
     is *unrepresentable* there (not exact, not wrong) when its first missed level is not before
@@ -188,10 +192,11 @@ def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
         if k_ref is None or k_ref > k_r:  # a double that does better than the rounded optimum
             rounded, k_r = at_ref, k_ref
     note = "" if k_r is None else _how_far(k_r, rounded[k_r], want[k_r])
-    for row, residuals in zip(case_rows, got, strict=True):
+    for row, x in zip(case_rows, got, strict=True):
         if row["outcome"] not in ("exact", "wrong"):
             continue
         row["judged_by"] = "lexmp"
+        residuals = lexmp.exact_residuals(bounds, x)  # exact, as the 50-digit optimum's
         k = F.first_wrong_level(residuals, want)
         row["first_wrong"] = "" if k is None else k
         if k is None:

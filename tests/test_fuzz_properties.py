@@ -191,10 +191,10 @@ class _Exact:
     def solve(self, bounds):
         from types import SimpleNamespace
 
-        return SimpleNamespace(certified=True, residuals=[0.0, 1.0], x=np.zeros(2))
+        return SimpleNamespace(certified=True, residuals=[0.0, 1.0], x=None)
 
     def exact_residuals(self, bounds, x):
-        return self.rounded
+        return self.rounded if x is None else x  # the tests pass residuals for x
 
 
 @pytest.mark.parametrize(
