@@ -4,8 +4,8 @@ A level's working set ``(side, gs)`` names, for each inequality row, the piece o
 ``dist²(J_i ẏ, [l_i, u_i])`` it is on (−1 below ``l``, +1 above ``u``, 0 inside) and, for each
 locked inequality, whether it is held at a bound. On a working set the level is an
 equality-constrained least squares (:func:`_eqp`); :func:`_certified` is its KKT test and
-:func:`_primal_active_set` the classical primal active-set method that finds a working set
-when the previous step's is not certified.
+:func:`hqp._primal_set._primal_active_set` the classical primal active-set method that finds
+a working set when the previous step's is not certified.
 """
 
 from __future__ import annotations
@@ -32,8 +32,24 @@ PROXIMAL_EPS = 1e-12
 
 
 @njit(cache=True)
-def _tol(tol, bound):  # pragma: no cover - compiled
-    return tol * (1.0 + abs(bound))
+def _norm(y):  # pragma: no cover - compiled
+    """``‖y‖`` (the scale of the round-off of ``J_i y``: docs/numerics.md §1)."""
+    return np.sqrt(np.sum(y**2))
+
+
+@njit(cache=True)
+def _row_norm(J, i):  # pragma: no cover - compiled
+    s = 0.0
+    for c in range(J.shape[1]):
+        s += J[i, c] * J[i, c]
+    return np.sqrt(s)
+
+
+@njit(cache=True)
+def _tol(tol, J, i, y_norm):  # pragma: no cover - compiled
+    """``tol · ‖J_i‖ · ‖ẏ‖``: the numpy cascade's test of unit rows against ``tol · ‖ẏ‖``
+    (docs/numerics.md §1) on the kernel's rows with their own norms. Bounds do not enter it."""
+    return tol * _row_norm(J, i) * y_norm
 
 
 @njit(cache=True)
@@ -79,17 +95,24 @@ def _restrict(J, rows, Z, rank_tol, roundoff_tol):  # pragma: no cover - compile
 
 @njit(cache=True)
 def _locks_feasible(J, y, gidx, ng, glo, gup, tol):  # pragma: no cover - compiled
+    yn = _norm(y)
     for a in range(ng):
         i = gidx[a]
         v = _row_dot(J, i, y)
-        if v < glo[i] - _tol(tol, glo[i]) or v > gup[i] + _tol(tol, gup[i]):
+        # the tolerance (a row norm) only for a row outside its bounds at all: fast path
+        if (v < glo[i] and v < glo[i] - _tol(tol, J, i, yn)) or (
+            v > gup[i] and v > gup[i] + _tol(tol, J, i, yn)
+        ):
             return False
     return True
 
 
 @njit(cache=True)
-def _eq_lstsq(B, rhs, E, e, mu, rank_tol):  # pragma: no cover - compiled
+def _eq_lstsq(B, rhs, norms, E, e, mu, rank_tol):  # pragma: no cover - compiled
     """``min ½‖B z − rhs‖² + ½μ‖z‖²`` s.t. ``E z = e`` (min-norm); returns ``(z, ν, gap, scale)``.
+
+    ``norms``: the norms of the rows ``B`` was projected from; the rank of ``B`` is decided on
+    ``B / norms`` (a row of norm 1e-6 next to rows of norm 1e3 is not "dependent").
 
     ``E = Q R Πᵀ``-factorized through ``Eᵀ``: ``z = z_p + N u`` with ``z_p`` the min-norm
     particular solution and ``N`` the nullspace basis; ``ν`` solves ``Eᵀ ν = ∇`` on the pivot
@@ -114,7 +137,7 @@ def _eq_lstsq(B, rhs, E, e, mu, rank_tol):  # pragma: no cover - compiled
         k = 0
         zp = np.zeros(r)
         N = np.eye(r)
-    u, _, _ = min_norm_lstsq(B @ N, rhs - B @ zp, mu, rank_tol, np.ones(B.shape[0]))
+    u, _, _ = min_norm_lstsq(B @ N, rhs - B @ zp, mu, rank_tol, norms)
     z = zp + N @ u
     res = B @ z - rhs
     g = B.T @ res + mu * z
@@ -144,10 +167,11 @@ def _eq_lstsq(B, rhs, E, e, mu, rank_tol):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final):  # pragma: no cover
-    """Rows ``B = J_S Z`` and ``rhs = target − J_S x`` of the guess's least-squares pieces."""
+    """Rows ``B = J_S Z``, ``rhs = target − J_S x`` of the guess's least-squares pieces, and
+    the norms ``‖J_i‖`` of those rows (every rank decision is made on unit rows)."""
     r = Z.shape[1]
     if final:  # min ‖ẏ‖² over x + Z z  ⇔  min ‖z + Zᵀx‖² (Z orthonormal)
-        return np.eye(r), -(Z.T @ x)
+        return np.eye(r), -(Z.T @ x), np.ones(r)
     rows = np.empty(b - a, dtype=np.int64)
     target = np.empty(b - a)
     nb = 0
@@ -159,9 +183,12 @@ def _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final):  # pragma: no
             nb += 1
     B = _rows_times(J, rows[:nb], Z)
     rhs = np.empty(nb)
+    norms = np.empty(nb)
     for t in range(nb):
         rhs[t] = target[t] - _row_dot(J, rows[t], x)
-    return B, rhs
+        nrm = _row_norm(J, rows[t])
+        norms[t] = nrm if nrm > 0.0 else 1.0
+    return B, rhs, norms
 
 
 @njit(cache=True)
@@ -195,9 +222,15 @@ def _eqp(
     Returns ``(z, ν, gap, scale)`` with ``ν`` per lock (0 for locks not held); see
     :func:`_eq_lstsq`. Held locks enter as unit rows (``E = GZ/‖GZ‖``). The proximal term is
     folded in by the shift ``z = z' + c₀``, ``c₀ = ε·center/(μ + ε)``: it makes every working
-    set's solution unique, which the primal active set's descent argument needs.
+    set's solution unique, which the primal active set's descent argument needs. ε is taken
+    relative to the lightest least-squares row's weight ``‖J_i‖²`` (never above ε itself): an
+    absolute ε = 1e-12 weighed as much as a row of norm 1.2e-6, whose part of the answer each
+    solve then damped by half, and the level stopped with that row violated by its whole
+    target (fuzz ``scaled`` 5000109).
     """
-    B, rhs = _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final)
+    B, rhs, norms = _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final)
+    if eps > 0.0 and norms.size:
+        eps = eps * min(1.0, norms.min() ** 2)
     held = np.empty(ng, dtype=np.int64)
     p = 0
     for t in range(ng):
@@ -212,7 +245,7 @@ def _eqp(
         E[q] = GZ[t] / gn[t]
         e[q] = ((glo[i] if gs[t] < 0 else gup[i]) - gx[t]) / gn[t]
     c0 = (eps / (mu + eps)) * center if eps > 0.0 else np.zeros(Z.shape[1])
-    z, nu, gap, scale = _eq_lstsq(B, rhs - B @ c0, E, e - E @ c0, mu + eps, rank_tol)
+    z, nu, gap, scale = _eq_lstsq(B, rhs - B @ c0, norms, E, e - E @ c0, mu + eps, rank_tol)
     z = z + c0
     nu_all = np.zeros(ng)
     for q in range(p):
@@ -233,163 +266,36 @@ def _certified(
     rank_tol, feas_tol, dual_tol = tols[0], tols[1], tols[2]
     if gap > dual_tol:
         return False
+    yn = _norm(y)
     if not final:
         for i in range(a, b):
             if kind[i] != 2:
                 continue
             v = _row_dot(J, i, y)
             s = side[i - a]
-            tl, tu = _tol(feas_tol, lo[i]), _tol(feas_tol, up[i])
-            if s == 0 and (v < lo[i] - tl or v > up[i] + tu):
+            # where the row lies in its named piece, no tolerance (a row norm) is needed
+            if s == 0 and (lo[i] <= v <= up[i]):
+                continue
+            if (s < 0 and v <= lo[i]) or (s > 0 and v >= up[i]):
+                continue
+            tl = _tol(feas_tol, J, i, yn)
+            if s == 0 and (v < lo[i] - tl or v > up[i] + tl):
                 return False
-            if (s < 0 and v > lo[i] + tl) or (s > 0 and v < up[i] - tu):
+            if (s < 0 and v > lo[i] + tl) or (s > 0 and v < up[i] - tl):
                 return False
     for t in range(ng):
         if gs[t] == 0:
             if gn[t] > rank_tol:
-                v = _row_dot(J, gidx[t], y)
                 i = gidx[t]
-                if v < glo[i] - _tol(feas_tol, glo[i]) or v > gup[i] + _tol(feas_tol, gup[i]):
+                v = _row_dot(J, i, y)
+                if glo[i] <= v <= gup[i]:
+                    continue
+                tl = _tol(feas_tol, J, i, yn)
+                if v < glo[i] - tl or v > gup[i] + tl:
                     return False
         elif nu[t] * gs[t] > dual_tol * scale:  # lower bound: ν ≥ 0; upper bound: ν ≤ 0
             return False
     return True
-
-
-@njit(cache=True)
-def _step_to_block(s0, ds, lo, up, alpha):  # pragma: no cover - compiled
-    """Largest step ``≤ alpha`` keeping ``s0 + α ds`` in ``[lo, up]``, and the side blocked."""
-    if ds < -1e-300 and lo > -np.inf:
-        t = max((lo - s0) / ds, 0.0)
-        if t < alpha:
-            return t, -1
-    if ds > 1e-300 and up < np.inf:
-        t = max((up - s0) / ds, 0.0)
-        if t < alpha:
-            return t, 1
-    return alpha, 0
-
-
-@njit(cache=True)
-def _primal_active_set(
-    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, tols, max_iter, final
-):  # pragma: no cover - compiled
-    """Classical primal active set on ``(z, w)`` from the feasible start ``z = 0``.
-
-    Variables: the step ``z`` and the slacks ``w`` of the inequality rows; constraints
-    ``l ≤ C(x + Zz) − w ≤ u`` and the locks. A row held at a bound contributes
-    ``(C y − bound)²`` to the least squares (its ``w``); a free row has ``w = 0``. Each iteration
-    solves the working set's least squares, steps to it or to the first blocking constraint (which
-    joins the working set), and at a stationary point drops the constraint whose multiplier has
-    the wrong sign; none left means optimal. Returns ``(ok, z)``.
-    """
-    rank_tol, feas_tol, dual_tol = tols[0], tols[1], tols[2]
-    r = Z.shape[1]
-    m = b - a
-    CZ = np.zeros((m, r))
-    Cx = np.zeros(m)
-    z = np.zeros(r)
-    w = np.zeros(m)
-    for i in range(a, b):
-        side[i - a] = 0
-        if kind[i] != 2:
-            continue
-        for c in range(r):
-            s = 0.0
-            for t in range(J.shape[1]):
-                s += J[i, t] * Z[t, c]
-            CZ[i - a, c] = s
-        v = _row_dot(J, i, x)
-        Cx[i - a] = v
-        if v < lo[i]:
-            side[i - a], w[i - a] = -1, v - lo[i]
-        elif v > up[i]:
-            side[i - a], w[i - a] = 1, v - up[i]
-    gs[:] = 0
-    for _ in range(max_iter):
-        zs, nu, gap, scale = _eqp(
-            J,
-            lo,
-            up,
-            kind,
-            a,
-            b,
-            x,
-            Z,
-            mu,
-            gidx,
-            ng,
-            glo,
-            gup,
-            GZ,
-            gn,
-            gx,
-            side,
-            gs,
-            rank_tol,
-            final,
-            PROXIMAL_EPS,
-            z,
-        )
-        if gap > dual_tol:
-            return False, z
-        ws = np.zeros(m)
-        for q in range(m):
-            if side[q] != 0:
-                ws[q] = Cx[q] + CZ[q] @ zs - (up[a + q] if side[q] > 0 else lo[a + q])
-        dz = zs - z
-        dw = ws - w
-        size = 1.0 + np.abs(z).max() if r else 1.0
-        if m:
-            size += np.abs(w).max()
-        moved = (np.abs(dz).max() if r else 0.0) + (np.abs(dw).max() if m else 0.0)
-        if moved <= STATIONARY_STEP * size:
-            worst, drop_row, drop_lock = 0.0, -1, -1
-            for q in range(m):  # held row: multiplier λ = −w (lower) or w (upper), λ ≥ 0
-                if side[q] != 0:
-                    bound = lo[a + q] if side[q] < 0 else up[a + q]
-                    bad = -ws[q] * side[q] / (1.0 + abs(bound))
-                    if bad > feas_tol and bad > worst:
-                        worst, drop_row, drop_lock = bad, q, -1
-            for t in range(ng):
-                if gs[t] != 0 and nu[t] * gs[t] > dual_tol * scale:
-                    bad = nu[t] * gs[t] / scale
-                    if bad > worst:
-                        worst, drop_row, drop_lock = bad, -1, t
-            z, w = zs, ws
-            if drop_row < 0 and drop_lock < 0:
-                return True, z
-            if drop_row >= 0:
-                side[drop_row] = 0
-            else:
-                gs[drop_lock] = 0
-            continue
-        alpha, block_row, block_lock, block_side = 1.0, -1, -1, 0
-        for q in range(m):
-            if kind[a + q] != 2 or side[q] != 0:
-                continue
-            s0 = Cx[q] + CZ[q] @ z - w[q]
-            ds = CZ[q] @ dz - dw[q]
-            t_, sd = _step_to_block(s0, ds, lo[a + q], up[a + q], alpha)
-            if sd != 0:
-                alpha, block_row, block_lock, block_side = t_, q, -1, sd
-        for t in range(ng):
-            if gs[t] != 0 or gn[t] <= rank_tol:
-                continue
-            i = gidx[t]
-            t_, sd = _step_to_block(gx[t] + GZ[t] @ z, GZ[t] @ dz, glo[i], gup[i], alpha)
-            if sd != 0:
-                alpha, block_row, block_lock, block_side = t_, -1, t, sd
-        if block_side == 0:
-            z, w = zs, ws
-        else:
-            z = z + alpha * dz
-            w = w + alpha * dw
-            if block_row >= 0:
-                side[block_row] = block_side
-            else:
-                gs[block_lock] = block_side
-    return False, z
 
 
 # numba does not see changes in the other kernel files: hqp/_jit_cache.py

@@ -33,13 +33,14 @@ from ._active_set import (
     _certified,
     _eqp,
     _locks_feasible,
-    _primal_active_set,
+    _norm,
     _restrict,
     _row_dot,
     _rows_times,
     _tol,
 )
 from ._closed_form import closed_form_step
+from ._primal_set import _primal_active_set, _released_row
 from ._warm_set import _warm_guess, closest_point, unique_optimum
 
 OK = 0
@@ -58,17 +59,17 @@ def _lock(
 ):  # pragma: no cover - compiled
     """Lock level rows ``a:b`` at ``x``: pinned rows into ``Z``, the others as inequalities.
 
-    Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them)
-    and, after an active-set solve, rows with ``|w| > active_tol``. Returns ``(Z, ng, dropped)``.
-    """
+    Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them),
+    after an active-set solve rows with ``|w| > active_tol · ‖J_i‖ · ‖ẏ‖``: ``(Z, ng, dropped)``"""
     pinned = np.empty(b - a, dtype=np.int64)
     npin = 0
+    xn = _norm(x)
     for i in range(a, b):
         if kind[i] == 3 or (closed_form and kind[i] <= 1):
             continue
         v = _row_dot(J, i, x)
         w = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
-        if kind[i] <= 1 or (not closed_form and abs(w) > active_tol):
+        if kind[i] <= 1 or (not closed_form and w != 0.0 and abs(w) > _tol(active_tol, J, i, xn)):
             pinned[npin] = i
             npin += 1
         else:
@@ -152,6 +153,8 @@ def _solve_level(
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
         )
+        ok = ok and _released_row(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn,
+                                  gx, side, gs, nu, scale, tols, final, z, y) < 0  # fmt: skip
         if ok and damped and mu == 0.0 and not final:  # a face of optima (hqp/_warm_set.py)
             ok = unique_optimum(J, kind, a, b, side, Z, rank_tol) or closest_point(
                 J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx[:ng], gs, tols
@@ -264,9 +267,10 @@ def solve(
     memo (:mod:`hqp._closed_form`), consulted when ``use_memo`` (always refreshed).
 
     ``eq[i]`` is 1 for an equality row (:func:`row_kinds` derives the kinds).
-    ``tols = (rank_tol, feasibility_tol, dual_tol, roundoff_tol, active_tol)``; ``dropped`` (levels)
-    receives the directions each level dropped below ``rank_tol``; ``side`` (rows) and ``gside``
-    (levels + 1 × rows) hold the active-set guesses, read when ``warm`` and always rewritten.
+    ``tols = (rank_tol, feasibility_tol, dual_tol, roundoff_tol, active_tol, lstsq_rcond)``;
+    ``dropped`` (levels) receives the directions each level dropped below ``rank_tol``; ``side``
+    (rows) and ``gside`` (levels + 1 × rows) hold the active-set guesses, read when ``warm``
+    and always rewritten.
     """
     feas_tol = tols[1]
     M, n = J.shape
@@ -302,10 +306,13 @@ def solve(
                 J, lo, eq[:m_eq], x, Z, mu_k, tols, k, mf, mi, use_memo
             )
         feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)
+        cn = _norm(cand)
         for i in range(a, b):
             if feasible and kind[i] == 2:
                 v = _row_dot(J, i, cand)
-                if v < lo[i] - _tol(feas_tol, lo[i]) or v > up[i] + _tol(feas_tol, up[i]):
+                if (v < lo[i] and v < lo[i] - _tol(feas_tol, J, i, cn)) or (
+                    v > up[i] and v > up[i] + _tol(feas_tol, J, i, cn)
+                ):
                     feasible = False
         if feasible:
             x[:] = cand
