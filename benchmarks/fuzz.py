@@ -122,7 +122,8 @@ def run(n_cases: int, backends: list[str], seed: int, classes: list[str], out=No
         ref = lexref.solve(F.to_bounds(levels, F.n_vars(levels)))
         todo = solvers.items() if ref.certified else [("reference", None)]
         tasks = F.to_hqp(levels)
-        case_rows, got = [], []
+        case_rows: list[dict] = []
+        got: list[object] = []  # each solver's x (None where it raised)
         for b, solver in todo:
             row = {"class": name, "seed": case_seed, "solver": b, "first_wrong": "",
                    "fallback": 0, "ms": "", "judged_by": "lexref", "note": ""}  # fmt: skip
