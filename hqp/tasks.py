@@ -169,7 +169,7 @@ class Equality(Task):
         d = task.__dict__  # filled at once: no frozen-dataclass __setattr__ per field (~3 µs)
         d["J"] = J
         d["name"] = name
-        d["activation"] = _ones(J.shape[0]) if activation is None else activation
+        d["activation"] = _constant(1.0, J.shape[0]) if activation is None else activation
         d["icat"] = icat
         d["target"] = target
         return task
@@ -261,21 +261,16 @@ class Inequality(Task):
         m = J.shape[0]
         lo = _constant(-np.inf, m) if lower is None else _trusted_rows(lower, m)
         up = _constant(np.inf, m) if upper is None else _trusted_rows(upper, m)
-        if reference is None:
-            ref = np.minimum(np.maximum(0.0, lo), up)
-        elif type(reference) is np.ndarray and reference.shape == (m,):
-            ref = reference
-        else:
-            ref = _trusted_rows(reference, m)
+        ref = np.minimum(np.maximum(0.0, lo), up) if reference is None else reference
         task = object.__new__(cls)
         d = task.__dict__  # (see Equality.trusted)
         d["J"] = J
         d["name"] = name
-        d["activation"] = _ones(m) if activation is None else activation
+        d["activation"] = _constant(1.0, m) if activation is None else activation
         d["icat"] = icat
         d["lower"] = lo
         d["upper"] = up
-        d["reference"] = ref
+        d["reference"] = _trusted_rows(ref, m)
         return task
 
     def residual(self, x: np.ndarray) -> np.ndarray:
@@ -287,14 +282,6 @@ class Inequality(Task):
 #: Read-only constant rows (ones, ±inf) shared by trusted tasks: a control loop builds the same
 #: free bounds and full activations at every step. Read-only, so sharing cannot leak edits.
 _CONSTANTS: dict[tuple[float, int], np.ndarray] = {}
-#: ``_CONSTANTS[1.0, m]`` by m alone (the most frequent lookup: no tuple key to build).
-_ONES: dict[int, np.ndarray] = {}
-
-
-def _ones(m: int) -> np.ndarray:
-    """The shared read-only full activation of m rows (:func:`_constant` of 1)."""
-    out = _ONES.get(m)
-    return out if out is not None else _constant(1.0, m)
 
 
 def _constant(value: float, m: int) -> np.ndarray:
@@ -304,8 +291,6 @@ def _constant(value: float, m: int) -> np.ndarray:
         out = np.full(m, value)
         out.setflags(write=False)
         _CONSTANTS[value, m] = out
-        if value == 1.0:
-            _ONES[m] = out
     return out
 
 

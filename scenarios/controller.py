@@ -247,23 +247,22 @@ class Controller:
         d = 0.0 if disturbance is None else disturbance
         extra: list[hqp.Solution] = []
 
-        def arm_rates(levels, nu):  # second solve: vehicle velocity fixed to the measured one
+        def arm_solve(levels, nu) -> hqp.Solution:  # vehicle velocity fixed to the measured one
             ctx.nu_measured = nu + d
             constraint, _ = self._vehicle_constraint.evaluate(ctx)
             sol = self.solver.solve([[constraint]] + levels)
             extra.append(sol)
-            return sol.x[:n_arm]
+            return sol
 
         nu = s.command[n_arm:].copy()
         if s.old_levels is None:
-            arm_rates(s.solved, nu)
-            command = extra[0].x.copy()  # [q̇; ν]: the second solve's q̇, the first solve's ν
+            command = arm_solve(s.solved, nu).x.copy()  # [q̇; ν]: this solve's q̇, the first's ν
             command[n_arm:] = nu
             return command, extra
         # "blend" in a transition: coordinate each action with its own ν, then blend
         # (ẏ is linear in the pair, so the blend is the blend of two coordinated commands)
         x_new, x_old, b = s.solutions[0].x, s.solutions[1].x, s.blend
-        qdot = (1.0 - b) * arm_rates(s.old_levels, x_old[n_arm:]) + b * arm_rates(
+        qdot = (1.0 - b) * arm_solve(s.old_levels, x_old[n_arm:]).x[:n_arm] + b * arm_solve(
             s.solved, x_new[n_arm:]
-        )
+        ).x[:n_arm]
         return np.concatenate([qdot, nu]), extra

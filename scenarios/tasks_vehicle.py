@@ -182,8 +182,4 @@ class VehicleVelocityConstraint(UVMSTask):
                 f"task {self.name!r} needs a measured vehicle velocity (coordination scheme only)"
             )
         J = self._selection(self.n_arm, 6)
-        nu = ctx.nu_measured
-        if phase == 1.0 and type(nu) is np.ndarray and nu.ndim == 1 and nu.dtype == np.float64:
-            # (the controller's own ν array, at every coordination step: straight to the rows)
-            return hqp.Equality.trusted(J, nu, self.name, None, self.icat), 0.0
-        return self._equality(J, nu, None, phase), 0.0
+        return self._equality(J, ctx.nu_measured, None, phase), 0.0
