@@ -10,10 +10,11 @@ repetition kept (the machine is shared; the minimum is the least noisy estimate 
   of each level. *other* is the rest of the ``solve`` call (validating, stacking, slack
   bookkeeping). Nothing here re-runs a solver's loop; a solver that does not report level
   times leaves them NaN. The compiled cascade kernel (``kernel="numba"``, what the missions
-  run) solves every level in one compiled call and reports no per-level time; what it does
-  report is each level's ``Solution.status`` (``closed-form``, ``active-set``, ``locked``) and
-  which path answered (``Solution.extras["kernel"]``: ``numba`` or ``fallback``, ``"warm"``):
-  ``status`` and ``paths`` below hold their shares, for every solver.
+  run) times its levels inside its one compiled call (the cycle counter, :mod:`hqp._clock`;
+  its Python driver is in *other*), and reports each level's ``Solution.status``
+  (``closed-form``, ``active-set``, ``locked``) and which path answered
+  (``Solution.extras["kernel"]``: ``numba`` or ``fallback``, ``"warm"``): ``status`` and
+  ``paths`` below hold their shares, for every solver.
 * **DAQP hierarchical**: ``daqp.solve(None, None, A, bupper, blower, sense, break_points)``
   with every row soft (``sense = 8``), bounds ``±1e30`` for free sides and ``break_points`` the
   cumulative row count of each level, i.e. DAQP's own lexicographic LDP solver on the same

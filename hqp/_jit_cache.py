@@ -17,7 +17,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 #: The modules of the compiled cascade, which call each other's compiled functions.
-KERNEL_MODULES = ("_linalg", "_active_set", "_primal_set", "_closed_form", "_warm_set", "_kernel")
+KERNEL_MODULES = (
+    "_clock",
+    "_linalg",
+    "_active_set",
+    "_primal_set",
+    "_closed_form",
+    "_warm_set",
+    "_kernel",
+)
 #: File (in the cache folder) holding the stamp of the sources the cached files were built from.
 STAMP_NAME = "hqp-kernel-sources.sha256"
 

@@ -39,7 +39,8 @@ from ._active_set import (
     _rows_times,
     _tol,
 )
-from ._closed_form import closed_form_step
+from ._clock import cycles
+from ._closed_form import closed_form_step, memo_sizes
 from ._primal_set import _primal_active_set, _released_row
 from ._warm_set import _warm_guess, closest_point, unique_optimum
 
@@ -83,28 +84,9 @@ def _lock(
 
 @njit(cache=True)
 def _solve_level(
-    J,
-    lo,
-    up,
-    kind,
-    a,
-    b,
-    x,
-    Z,
-    mu,
-    gidx,
-    ng,
-    glo,
-    gup,
-    side_store,
-    gside_row,
-    warm,
-    tols,
-    max_iter,
-    final,
-    allow_primal,
-    damped,
-):  # pragma: no cover - compiled
+    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, side_store, gside_row, warm, tols,
+    max_iter, final, allow_primal, damped,
+):  # pragma: no cover - compiled  # fmt: skip
     """Active-set path of one level: the warm working set if it is certified at once, else (if
     ``allow_primal``) the primal active set from ``z = 0``, whose answer is certified too.
     ``damped``: the solver damps its equality levels (where the level stops then matters).
@@ -125,30 +107,8 @@ def _solve_level(
         for t in range(ng):
             if gn[t] <= rank_tol:
                 gs[t] = 0
-        z, nu, gap, scale = _eqp(
-            J,
-            lo,
-            up,
-            kind,
-            a,
-            b,
-            x,
-            Z,
-            mu,
-            gidx,
-            ng,
-            glo,
-            gup,
-            GZ,
-            gn,
-            gx,
-            side,
-            gs,
-            rank_tol,
-            final,
-            0.0,
-            np.zeros(Z.shape[1]),
-        )
+        z, nu, gap, scale = _eqp(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx,
+                                 side, gs, rank_tol, final, 0.0, np.zeros(Z.shape[1]))  # fmt: skip
         y = x + Z @ z
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
@@ -160,76 +120,14 @@ def _solve_level(
                 J, lo, up, kind, a, b, side, y, z, Z, GZ, gidx[:ng], gs, tols
             )
     if not ok and allow_primal:
-        done, z = _primal_active_set(
-            J,
-            lo,
-            up,
-            kind,
-            a,
-            b,
-            x,
-            Z,
-            mu,
-            gidx,
-            ng,
-            glo,
-            gup,
-            GZ,
-            gn,
-            gx,
-            side,
-            gs,
-            tols,
-            max_iter,
-            final,
-        )
+        done, z = _primal_active_set(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn,
+                                     gx, side, gs, tols, max_iter, final)  # fmt: skip
         if done:
-            z, nu, gap, scale = _eqp(
-                J,
-                lo,
-                up,
-                kind,
-                a,
-                b,
-                x,
-                Z,
-                mu,
-                gidx,
-                ng,
-                glo,
-                gup,
-                GZ,
-                gn,
-                gx,
-                side,
-                gs,
-                rank_tol,
-                final,
-                PROXIMAL_EPS,
-                z,
-            )
+            z, nu, gap, scale = _eqp(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn,
+                                     gx, side, gs, rank_tol, final, PROXIMAL_EPS, z)  # fmt: skip
             y = x + Z @ z
-            ok = _certified(
-                J,
-                lo,
-                up,
-                kind,
-                a,
-                b,
-                y,
-                nu,
-                gap,
-                scale,
-                gidx,
-                ng,
-                glo,
-                gup,
-                gn,
-                side,
-                gs,
-                tols,
-                final,
-            )
+            ok = _certified(J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side,
+                            gs, tols, final)  # fmt: skip
     if ok:
         for i in range(a, b):
             side_store[i] = side[i - a]
@@ -258,9 +156,10 @@ def row_kinds(lo, up, eq):  # pragma: no cover - compiled
 @njit(cache=True)
 def solve(
     J, lo, up, eq, ptr, mu, tols, active_tol, max_iter, side, gside, warm, x, w, status, dropped,
-    mf, mi, use_memo,
+    mf, mi, use_memo, ticks,
 ):  # pragma: no cover - compiled  # fmt: skip
-    """The cascade on the stacked rows; writes ``x``, the slacks ``w`` and ``status``; returns
+    """The cascade on the stacked rows; writes ``x``, the slacks ``w``, ``status`` and ``ticks``
+    (per level, then the minimum-norm stage: :func:`hqp._clock.cycles` counts spent); returns
     ``(code, any level dropped a direction)``, code OK, FALLBACK or NOT_FINITE. With ``warm``,
     ``status`` holds the previous solve's statuses on entry: a level that needed the active set
     then tries its kept working set before the closed form. ``mf``/``mi`` are the closed-form
@@ -284,9 +183,11 @@ def solve(
     gup = np.zeros(M)
     ng = 0
     for k in range(L):
+        t0 = cycles()
         a, b = ptr[k], ptr[k + 1]
         if Z.shape[1] == 0:
             status[k] = LOCKED
+            ticks[k] = cycles() - t0
             continue
         eq = np.empty(b - a, dtype=np.int64)
         m_eq = 0
@@ -324,30 +225,10 @@ def solve(
             )
             dropped[k] = closed_dropped + more
             status[k] = CLOSED_FORM
+            ticks[k] = cycles() - t0
             continue
-        ok, y = _solve_level(
-            J,
-            lo,
-            up,
-            kind,
-            a,
-            b,
-            x,
-            Z,
-            mu_k,
-            gidx,
-            ng,
-            glo,
-            gup,
-            side,
-            gside[k],
-            warm,
-            tols,
-            max_iter,
-            False,
-            True,
-            mu > 0.0,
-        )
+        ok, y = _solve_level(J, lo, up, kind, a, b, x, Z, mu_k, gidx, ng, glo, gup, side,
+                             gside[k], warm, tols, max_iter, False, True, mu > 0.0)  # fmt: skip
         if not ok:
             status[k] = 0  # the level the caller reports as needing the fallback
             return FALLBACK, False
@@ -356,37 +237,19 @@ def solve(
             J, lo, up, kind, a, b, x, Z, False, active_tol, tols, gidx, ng, glo, gup
         )
         status[k] = ACTIVE_SET
+        ticks[k] = cycles() - t0
+    t0 = cycles()
     if Z.shape[1] > 0:
         cand = x - Z @ (Z.T @ x)
         if _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol):
             x[:] = cand
         else:
-            ok, y = _solve_level(
-                J,
-                lo,
-                up,
-                kind,
-                0,
-                0,
-                x,
-                Z,
-                0.0,
-                gidx,
-                ng,
-                glo,
-                gup,
-                side,
-                gside[L],
-                warm,
-                tols,
-                max_iter,
-                True,
-                True,
-                mu > 0.0,
-            )
+            ok, y = _solve_level(J, lo, up, kind, 0, 0, x, Z, 0.0, gidx, ng, glo, gup, side,
+                                 gside[L], warm, tols, max_iter, True, True, mu > 0.0)  # fmt: skip
             if not ok:
                 return FALLBACK, False
             x[:] = y
+    ticks[L] = cycles() - t0
     for i in range(n):
         if not np.isfinite(x[i]):
             return NOT_FINITE, False
@@ -394,6 +257,71 @@ def solve(
         v = _row_dot(J, i, x)
         w[i] = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
     return OK, dropped.any()
+
+
+#: ``solve_packed``'s int buffer starts with ``(M, n, L, max_iter)``; codes and flags.
+HEAD = 4
+#: ``solve_packed``: the row data is not of the structure's size (the caller validates).
+BAD_ROWS = 3
+#: ``solve_packed`` flags: the warm start, the kept closed-form factors.
+WARM, USE_MEMO = 1, 2
+
+
+@njit(cache=True)
+def layout(M, n, L):  # pragma: no cover - compiled
+    """Offsets in the buffers of :func:`solve_packed` for ``M`` rows, ``n`` variables, ``L``
+    levels: ``(float memo start, float size, int memo start, int size, int8 size, out size)``.
+
+    * float64: ``J`` (M × n, C order), lower (M), upper (M), ``tols`` (6), μ, active_tol, the
+      closed-form memo ``mf``;
+    * int64: ``(M, n, L, max_iter)``, ``ptr`` (L + 1), ``dropped`` (L), the memo ``mi``;
+    * int8: equality flags (M), ``side`` (M), ``gside`` ((L + 1) × M), ``status`` (L);
+    * out (float64, fresh per solve): ``x`` (n), slacks ``w`` (M), ``ticks`` (L + 1), and
+      after a solve that returns OK ``status`` (L) and ``dropped`` (L) (hqp/solution.py reads
+      them when asked)."""
+    floats, ints = memo_sizes(M, n, L)
+    f_memo = M * n + 2 * M + 8
+    i_memo = HEAD + 2 * L + 1
+    return (
+        f_memo,
+        f_memo + floats,
+        i_memo,
+        i_memo + ints,
+        2 * M + (L + 1) * M + L,
+        n + M + 3 * L + 1,
+    )
+
+
+@njit(cache=True)
+def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
+    """:func:`solve` on per-structure buffers (:func:`layout`): ``raw`` holds the bytes of the
+    stacked rows ``J``, then of the lower and the upper bounds (float64, row order), copied into
+    ``fb``; the other arguments are views cut here, so that the call type-checks six arguments
+    instead of twenty (the same arrays, the same arithmetic). Returns :func:`solve`'s code, or
+    :data:`BAD_ROWS` when ``raw`` is not of the structure's size."""
+    M, n, L, max_iter = ib[0], ib[1], ib[2], ib[3]
+    rows = M * n + 2 * M
+    if len(raw) != 8 * rows:
+        return BAD_ROWS
+    fb[:rows] = np.frombuffer(raw, dtype=np.float64)
+    f_memo, f_end, i_memo, i_end, s_end, o_end = layout(M, n, L)
+    J = fb[: M * n].reshape((M, n))
+    t = M * n + 2 * M
+    q = HEAD + L + 1
+    g = 2 * M + (L + 1) * M
+    status, dropped = sb[g:s_end], ib[q : q + L]
+    code, _ = solve(
+        J, fb[M * n : M * n + M], fb[M * n + M : t], sb[:M], ib[HEAD:q], fb[t + 6], fb[t : t + 6],
+        fb[t + 7], max_iter, sb[M : 2 * M], sb[2 * M : g].reshape((L + 1, M)), flags & WARM != 0,
+        out[:n], out[n : n + M], status, dropped, fb[f_memo:f_end], ib[i_memo:i_end],
+        flags & USE_MEMO != 0, out[n + M : n + M + L + 1],
+    )  # fmt: skip
+    if code == OK:  # the Solution's status and dropped directions, the answer's own copy
+        o = n + M + L + 1
+        for k in range(L):
+            out[o + k] = status[k]
+            out[o + L + k] = dropped[k]
+    return code
 
 
 # numba does not see changes in the other kernel files: hqp/_jit_cache.py

@@ -61,10 +61,10 @@ class Solution:
         dropped: dict[int, int],
         extras: dict,
     ) -> Solution:
-        """The compiled cascade's answer (hqp/warm.py): no QP call, no fallback, no level times
-        or active sets (docs/performance.md). ``w`` is the stacked slack vector of every row and
-        ``slices`` cut it into the levels' ``slacks``, on first read (a control loop reads
-        ``x`` only; the caller hands ``w`` over and never writes it again).
+        """A compiled kernel's answer (hqp/icat_fast.py): no QP call, no fallback, no level
+        times or active sets (docs/performance.md). ``w[s]`` for ``s`` in ``slices`` are the
+        levels' ``slacks``, cut on first read (a control loop reads ``x`` only; the caller hands
+        ``w`` over and never writes it again).
 
         The same fields as :meth:`__init__` sets, given at once: the dataclass ``__init__``
         (eleven fields, three default factories) costs ~1 µs, and the per-level slices ~2 µs, a
@@ -85,16 +85,65 @@ class Solution:
         }
         return sol
 
+    @classmethod
+    def cascade_answer(cls, x: np.ndarray, out: np.ndarray, parts: tuple, warm: bool) -> Solution:
+        """The compiled cascade's answer (hqp/warm.py): ``x`` (a view of ``out``) and the fields
+        a control loop reads (``backend``, ``qp_calls``, ``fallbacks``, ``active_sets``, empty);
+        ``slacks``, ``status``, ``dropped``, ``level_times`` and ``extras`` are read from the
+        solve's output buffer ``out`` on first access (:func:`hqp._kernel.layout`: ``x``, the
+        stacked slacks, the level cycle counts, the status codes, the dropped directions), by
+        ``parts = (backend, slack slices, ticks slice, status slice, dropped slice, status
+        names)``. ``out`` is the solve's own (never rewritten), so reading late reads the
+        answer's values."""
+        sol = object.__new__(_KernelSolution)
+        sol.__dict__ = {
+            "x": x,
+            "backend": parts[0],
+            "solve_time": 0.0,
+            "qp_calls": 0,
+            "fallbacks": {},
+            "active_sets": [],
+            "_out": (out, parts, warm),
+        }
+        return sol
+
 
 class _KernelSolution(Solution):
-    """A :meth:`Solution.kernel_answer`: ``slacks`` cut from the stacked slack vector when first
-    read, then kept like any field."""
+    """A :meth:`Solution.kernel_answer` or :meth:`Solution.cascade_answer`: some fields computed
+    when first read (:data:`_LAZY`), then kept like any field."""
 
     def __getattr__(self, name: str):
-        # called only for attributes the instance does not hold: ``slacks`` before its first read
-        stacked = self.__dict__.get("_stacked_slacks") if name == "slacks" else None
-        if stacked is None:
-            raise AttributeError(name)
-        w, slices = stacked
-        slacks = self.__dict__["slacks"] = [w[s] for s in slices]
-        return slacks
+        # called only for attributes the instance does not hold: the lazy fields before their
+        # first read (any other name raises as usual)
+        d = self.__dict__
+        if name == "slacks" and "_stacked_slacks" in d:
+            w, slices = d["_stacked_slacks"]
+            d["slacks"] = [w[s] for s in slices]
+            return d["slacks"]
+        if name in _LAZY and "_out" in d:
+            d[name] = _LAZY[name](*d["_out"])
+            return d[name]
+        raise AttributeError(name)
+
+
+def _dropped(out: np.ndarray, parts: tuple, warm: bool) -> dict[int, int]:
+    return {k: int(c) for k, c in enumerate(out[parts[4]].tolist()) if c}
+
+
+#: The fields of a :meth:`Solution.cascade_answer` read from its output buffer.
+_LAZY = {
+    "slacks": lambda out, parts, warm: [out[s] for s in parts[1]],
+    "level_times": lambda out, parts, warm: _level_times(out[parts[2]]),
+    "status": lambda out, parts, warm: [parts[5][int(c)] for c in out[parts[3]].tolist()],
+    "dropped": _dropped,
+    "extras": lambda out, parts, warm: {"kernel": "numba", "warm": warm},
+}
+
+
+def _level_times(ticks: np.ndarray) -> list[float]:
+    """Seconds per level (then the minimum-norm stage) from the kernel's cycle counts; empty
+    where the counter does not run (:func:`hqp._clock.seconds_per_tick`)."""
+    from ._clock import seconds_per_tick  # numba: only for a caller reading level times
+
+    per_tick = seconds_per_tick()
+    return [] if per_tick is None else [c * per_tick for c in ticks.tolist()]

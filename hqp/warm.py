@@ -3,11 +3,18 @@
 ``CascadeQP(..., kernel="numba", warm_start=True)`` hands each solve to :class:`KernelCascade`
 (docs/performance.md):
 
-* the hierarchy's *structure* (per level, each task's class and shape) is looked up in a cache;
-  only a structure not kept is validated (:func:`hierarchy.validate`, the reference path's
-  errors), since tasks guarantee their own arrays. Each kept structure owns row buffers ``J``,
-  bounds and row kinds (equality / ``l = u`` / inequality / free), filled in place per solve;
-* :func:`hqp._kernel.solve` runs the whole cascade (closed form, then the certified active set);
+* the hierarchy's *structure* (tasks per level, each task's class and shape) is looked up in a
+  cache; only a structure not kept is validated (:func:`hierarchy.validate`, the reference
+  path's errors), since tasks guarantee their own arrays. Each kept structure owns the three
+  buffers of :func:`hqp._kernel.solve_packed` (rows and bounds, tolerances, level pointers,
+  row kinds, kept guesses and factors; :func:`hqp._kernel.layout`);
+* per solve the rows reach the kernel as one ``bytes`` of the tasks' float64 arrays
+  (``b"".join``: one C call, where ``np.concatenate`` costs ~0.15 µs per array), and
+  :func:`hqp._kernel.solve_packed` copies them in and runs the whole cascade (closed form, then
+  the certified active set) on views of the buffers: six arguments for numba's dispatch to
+  type-check instead of twenty. Its answer, slacks, statuses, dropped directions and level
+  cycle counts land in one fresh buffer; the :class:`Solution` reads the last four from it
+  only when asked (:meth:`Solution.cascade_answer`);
 * **warm start**: the active-set guesses a solve ends with are kept per *structure* (the number
   of variables, the rows per level and their kinds) and seed the next solve of that structure —
   a control loop solving the same hierarchy at every step, or the two hierarchies of a
@@ -24,10 +31,11 @@
 from __future__ import annotations
 
 import copy
+import operator
 import time
 from collections import OrderedDict
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -49,7 +57,11 @@ MAX_ACTIVE_SET_ITERATIONS = 100
 #: Structures whose guesses are kept (least recently used dropped first).
 WARM_CACHE_SIZE = 32
 
-_STATUS = {1: "closed-form", 2: "active-set", 3: "locked"}
+# hqp/_kernel.py's flags and codes of solve_packed (not imported here: numba loads with it)
+_WARM, _USE_MEMO, _BAD_ROWS, _NOT_FINITE = 1, 2, 3, 2
+_J, _SHAPE, _LOWER, _UPPER = (operator.attrgetter(a) for a in ("J", "shape", "lower", "upper"))
+#: Solution.status names by the kernel's status codes.
+_STATUS_NAMES = ("", "closed-form", "active-set", "locked")
 
 
 def stack_rows(levels: Sequence[Level]):
@@ -71,59 +83,53 @@ def stack_rows(levels: Sequence[Level]):
 
 
 class _Structure:
-    """What one structure keeps between solves: its row kinds and level pointers, the kept
-    active-set guesses and statuses, and preallocated row buffers filled in place each solve."""
+    """What one structure keeps between solves, in the three buffers of
+    :func:`hqp._kernel.solve_packed` (:func:`hqp._kernel.layout`): rows and bounds (refilled
+    each solve), tolerances, level pointers, the kept active-set guesses and statuses, the
+    closed-form memo; and the level slices and status names of its solutions."""
 
-    __slots__ = ("n", "eq", "ptr", "side", "gside", "status", "dropped", "slices", "names",
-                 "J", "lo_up", "lo", "up", "memo_f", "memo_i")  # fmt: skip
+    __slots__ = ("n", "levels", "fb", "ib", "sb", "status", "memo_i", "out_size", "parts")
 
-    def __init__(self, levels: Sequence[Level], n: int):
-        from ._closed_form import memo_sizes  # numba: loaded with the kernel, not at import
-
+    def __init__(self, levels: Sequence[Level], n: int, tols: np.ndarray, mu: float,
+                 active_tol: float, kernel, backend: str) -> None:  # fmt: skip
         _, _, _, eq, ptr = stack_rows(levels)
-        rows, L = int(ptr[-1]), ptr.size - 1
-        self.n = n
-        self.eq, self.ptr = eq, ptr
-        self.side = np.zeros(rows, dtype=np.int8)
-        self.gside = np.zeros((L + 1, rows), np.int8)
-        self.status = np.zeros(L, np.int8)
-        self.dropped = np.zeros(L, dtype=np.int64)
-        bounds = ptr.tolist()
-        self.slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-        self.names: dict[bytes, tuple[str, ...]] = {}  # status codes → Solution.status
-        self.J = np.empty((rows, n))
-        self.lo_up = np.empty(2 * rows)  # [lower; upper], filled by one concatenation
-        self.lo, self.up = self.lo_up[:rows], self.lo_up[rows:]
-        floats, ints = memo_sizes(rows, n, L)  # the kept closed-form factors (hqp/_closed_form)
-        self.memo_f = np.zeros(floats)
-        self.memo_i = np.zeros(ints, dtype=np.int64)
+        M, L = int(ptr[-1]), ptr.size - 1
+        f_memo, f_end, i_memo, i_end, s_end, out_size = kernel.layout(M, n, L)
+        t, q, g = M * n + 2 * M, kernel.HEAD + L + 1, 2 * M + (L + 1) * M
+        self.n, self.levels, self.out_size = n, L, out_size
+        self.fb = np.zeros(f_end)
+        self.fb[t : t + 6] = tols
+        self.fb[t + 6], self.fb[t + 7] = mu, active_tol
+        self.ib = np.zeros(i_end, dtype=np.int64)
+        self.ib[: kernel.HEAD] = (M, n, L, MAX_ACTIVE_SET_ITERATIONS)
+        self.ib[kernel.HEAD : q] = ptr
+        self.sb = np.zeros(s_end, dtype=np.int8)
+        self.sb[:M] = eq
+        self.status = self.sb[g : g + L]
+        self.memo_i = self.ib[i_memo:i_end]
+        bounds = (ptr + n).tolist()  # the slacks follow x in a solve's output buffer
+        slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        o = n + M + L + 1  # then the level cycle counts, the statuses, the dropped directions
+        self.parts = (backend, slices, slice(n + M, o), slice(o, o + L), slice(o + L, o + 2 * L),
+                      _STATUS_NAMES)  # fmt: skip
 
     def memo_reuses(self) -> int:
         """Level closed forms answered from kept factors so far (:mod:`hqp._closed_form`)."""
         from ._closed_form import reuses
 
-        return reuses(self.memo_i, self.ptr.size - 1)
-
-    def status_names(self) -> list[str]:
-        codes = self.status.tobytes()
-        names = self.names.get(codes)
-        if names is None:
-            names = self.names[codes] = tuple(_STATUS[int(c)] for c in self.status)
-        return list(names)
+        return reuses(self.memo_i, self.levels)
 
 
-def structure_key(levels) -> tuple | None:
-    """The structure of a hierarchy given as a list (or tuple) of levels — per level, each
-    task's class and shape — or None when ``levels`` does not have that form (then
-    :func:`hierarchy.validate` decides). A key the cache holds was built from a validated
-    hierarchy: same task classes and shapes mean the same checks pass (Tasks validate their
-    arrays at construction), so a hit needs no re-validation."""
-    if levels.__class__ is not list and levels.__class__ is not tuple:
-        return None
-    try:
-        return tuple([tuple([(t.__class__, t.J.shape) for t in level]) for level in levels])
-    except (AttributeError, TypeError):  # a level that is a task, a non-task: validate names it
-        return None
+def structure_key(levels) -> tuple[tuple, list[Task], list[np.ndarray]]:
+    """``(key, tasks, J of each task)`` of a hierarchy, tasks in order. The key is the structure
+    — the number of tasks per level, each task's class and ``J.shape`` — flat (the classes
+    separate the counts from the shapes). Raises TypeError or AttributeError when ``levels``
+    does not have that form (then :func:`hierarchy.validate` decides). A key the cache holds
+    was built from a validated hierarchy: same task classes and shapes mean the same checks
+    pass (Tasks validate their arrays at construction), so a hit needs no re-validation."""
+    tasks = [t for level in levels for t in level]
+    Js = list(map(_J, tasks))
+    return (*map(len, levels), *map(type, tasks), *map(_SHAPE, Js)), tasks, Js
 
 
 class KernelCascade:
@@ -133,6 +139,7 @@ class KernelCascade:
         from . import _kernel  # numba compiles (or loads its on-disk cache) here, not at import
 
         self._kernel = _kernel
+        self._solve = _kernel.solve_packed
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
@@ -142,51 +149,51 @@ class KernelCascade:
         self.counts = {"kernel": 0, "warm": 0, "fallback": 0}
         s = solver
         self._tols = np.array(  # the kernel's tolerances, by position (hqp/_kernel.py)
-            [s.rank_tol, s.feasibility_tol, DUAL_TOL, s.numerics.roundoff_tol, s.active_tol,
-             s.numerics.lstsq_rcond]
+            [
+                s.rank_tol,
+                s.feasibility_tol,
+                DUAL_TOL,
+                s.numerics.roundoff_tol,
+                s.active_tol,
+                s.numerics.lstsq_rcond,
+            ]
         )
         self._active_tol = float(s.active_tol)
         self._damping = float(s.damping)
 
     def solve(self, levels: Sequence[Level]) -> Solution:
         start = time.perf_counter()
-        key = structure_key(levels)
-        st = self._structures.get(key) if key is not None else None
-        if key is None or st is None:
-            st, key = self._new_structure(levels)
+        st = None
+        if levels.__class__ is list or levels.__class__ is tuple:
+            try:
+                key, tasks, Js = structure_key(levels)
+                st = self._structures.get(key)
+            except (TypeError, AttributeError):  # a level that is a task, a non-task: validate
+                pass
+        if st is None:
+            st, key, tasks, Js = self._new_structure(levels)
             warm = False
         else:
             self._structures.move_to_end(key)
             warm = self.warm_start
-        tasks = [t for level in levels for t in level]
-        J, lo, up = st.J, st.lo, st.up
-        np.concatenate([t.J for t in tasks], out=J)
-        np.concatenate([t.lower for t in tasks] + [t.upper for t in tasks], out=st.lo_up)
-        x = np.empty(st.n)
-        w = np.empty(lo.size)
+        arrays: list[Any] = [*Js, *map(_LOWER, tasks), *map(_UPPER, tasks)]
+        try:  # the rows' bytes in one call (float64: tasks own float64 arrays)
+            raw = b"".join(arrays)
+        except TypeError:  # an array that is not C-contiguous
+            raw = b"".join([np.ascontiguousarray(a).data for a in arrays])
+        out = np.empty(st.out_size)  # x, slacks, level ticks: fresh, never rewritten
+        flags = (_WARM if warm else 0) | (_USE_MEMO if self.keep_factors else 0)
         try:
-            code, dropped = self._kernel.solve(
-                J, lo, up, st.eq, st.ptr, self._damping, self._tols, self._active_tol,
-                MAX_ACTIVE_SET_ITERATIONS, st.side, st.gside, warm, x, w, st.status, st.dropped,
-                st.memo_f, st.memo_i, self.keep_factors,
-            )  # fmt: skip
+            code = self._solve(raw, st.fb, st.ib, st.sb, out, flags)
         except Exception as exc:  # never let the fast path fail where the reference would not
             reason = self._fallback_reason(-1, st.status, exc)
             return self._fallback(levels, reason, start)
-        if code != self._kernel.OK:
+        if code:
             return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
         counts = self.counts
         counts["kernel"] += 1
         counts["warm"] += warm
-        sol = Solution.kernel_answer(
-            x,
-            w,
-            st.slices,
-            st.status_names(),
-            self.reference.backend,
-            {k: int(d) for k, d in enumerate(st.dropped.tolist()) if d} if dropped else {},
-            {"kernel": "numba", "warm": warm},
-        )
+        sol = Solution.cascade_answer(out[: st.n], out, st.parts, warm)
         sol.solve_time = time.perf_counter() - start
         return sol
 
@@ -194,17 +201,20 @@ class KernelCascade:
         """Level closed forms of the kept structures answered from kept factorizations."""
         return sum(st.memo_reuses() for st in self._structures.values())
 
-    def _new_structure(self, levels: Sequence[Level]) -> tuple[_Structure, tuple]:
+    def _new_structure(self, levels: Sequence[Level]):
         """Validate a hierarchy of a structure not kept (the public errors for bad input) and
-        keep its :class:`_Structure`, least recently used dropped first."""
+        keep its :class:`_Structure`, least recently used dropped first: ``(structure, key,
+        tasks, J of each task)``."""
         n = hierarchy.validate(levels)
-        key = tuple(tuple((t.__class__, t.J.shape) for t in level) for level in levels)
+        key, tasks, Js = structure_key(levels)
         st = self._structures.get(key)  # a hierarchy given as another kind of sequence
         if st is None:
-            st = self._structures[key] = _Structure(levels, n)
+            st = _Structure(levels, n, self._tols, self._damping, self._active_tol, self._kernel,
+                            self.reference.backend)  # fmt: skip
+            self._structures[key] = st
             if len(self._structures) > WARM_CACHE_SIZE:
                 self._structures.popitem(last=False)
-        return st, key
+        return st, key, tasks, Js
 
     def _fallback(self, levels, reason: tuple[int, str], start: float) -> Solution:
         """The reference's solve, its ``fallbacks`` naming the level the kernel gave up on."""
@@ -227,8 +237,10 @@ class KernelCascade:
             message = str(error).strip()
             first = message.splitlines()[0][:120] if message else ""
             return 0, f"numba kernel raised {type(error).__name__} ({first})"
-        if code == self._kernel.NOT_FINITE:
+        if code == _NOT_FINITE:
             return int(status.size), "numba kernel answer not finite"
+        if code == _BAD_ROWS:
+            return 0, "numba kernel: a task's bounds are not of its number of rows"
         level = int(unset[0]) if unset.size else int(status.size)  # size: the min-norm stage
         return level, (
             f"numba kernel: active set not certified within {MAX_ACTIVE_SET_ITERATIONS} updates"

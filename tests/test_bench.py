@@ -353,11 +353,17 @@ def test_the_report_shows_the_speed_of_every_run_with_its_daqp_ratio(bench, caps
     assert lines[2].startswith("| tiny |") and lines[2].count("×") == len(SOLVERS)
 
 
-def test_the_compiled_kernel_reports_its_per_level_status_instead_of_times(bench):
+def test_the_compiled_kernel_reports_its_per_level_times_and_status(bench):
+    from hqp import _clock
+
     result, out = bench
     kernel = result.breakdown["methods"]["cascade-exact:quadprog"]
-    assert all(math.isnan(t) for t in kernel["level_us"].values())  # no per-level times ...
-    assert kernel["status"].keys() == kernel["level_us"].keys()  # ... but every level's status
+    times = [*kernel["level_us"].values(), kernel["norm_us"]]
+    if _clock.COUNTER:  # timed inside the kernel (hqp/_clock.py); the driver is in "other"
+        assert all(0 < t < kernel["total_us"] for t in times) and kernel["other_us"] > 0
+    else:  # no cycle counter read on this architecture: no level times
+        assert all(math.isnan(t) for t in times)
+    assert kernel["status"].keys() == kernel["level_us"].keys()  # and every level's status
     for shares in kernel["status"].values():
         assert set(shares) <= {"closed-form", "active-set", "locked"}
         assert sum(shares.values()) == pytest.approx(1.0)

@@ -18,7 +18,6 @@ MAX_FUNCTION_LINES = 60
 KNOWN_LONG = {
     # numba kernels (issue 9): nopython code takes arrays, not objects, so each compiled path
     # spells out its arguments and work arrays; split further, it would copy them per call
-    "hqp/_kernel.py:_solve_level",
     "hqp/_kernel.py:solve",
     "hqp/_primal_set.py:_primal_active_set",
     "hqp/_linalg.py:pivoted_qr",
