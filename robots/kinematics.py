@@ -29,11 +29,10 @@ from collections.abc import Callable
 from typing import Generic, Protocol, TypeVar, overload
 
 import numpy as np
+import pinocchio as pin
 from scipy.linalg import lapack
 
 from hqp.icat import reg_pinv
-
-from .transforms import rot
 
 T = TypeVar("T")
 
@@ -83,6 +82,25 @@ class KinematicModel(Protocol):
 
 #: Pinocchio's 6-row Jacobians are [linear; angular]; ours are [angular; linear].
 ANGULAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
+
+#: ``rot`` (:mod:`.transforms`) of a 3-vector ``[roll, pitch, yaw]``: Pinocchio's overload taking
+#: the vector calls the three-angle one, so it is the same matrix without three ``float`` calls.
+_rpy_to_matrix = pin.rpy.rpyToMatrix
+
+#: Flat (C-order) indices of the reorderings of a 6 × nv Pinocchio Jacobian, per (shape, key):
+#: one ``ndarray.take`` gathers what a fancy index (``J[rows][:, cols]``, ``np.ix_``) gathers, in
+#: a fifth of the time (~0.6 against ~3.5 µs), the same numbers (a gather does no arithmetic).
+_GATHERS: dict[tuple, np.ndarray] = {}
+
+
+def _gather(J: np.ndarray, key: str, index) -> np.ndarray:
+    """``J[index]`` by :meth:`numpy.ndarray.take` of cached flat indices (``key`` names
+    ``index``, which must not change for a given ``J.shape``)."""
+    flat = _GATHERS.get((J.shape, key))
+    if flat is None:
+        flat = _GATHERS[J.shape, key] = np.arange(J.size).reshape(J.shape)[index]
+    return J.take(flat)
+
 
 #: λ and threshold of the SVD-regularised pseudo-inverse in the manipulability task (docs/tasks.md).
 MANIPULABILITY_PINV_LAMBDA = 1e-4
@@ -187,7 +205,7 @@ class Kinematics:
     @lazy
     def wRv(self) -> np.ndarray:
         """Vehicle attitude ``rot(roll, pitch, yaw)`` (3×3)."""
-        return rot(*self.eta[3:].tolist())
+        return _rpy_to_matrix(self.eta[3:])
 
     @lazy
     def wTv(self) -> np.ndarray:
@@ -222,7 +240,10 @@ class Kinematics:
         ``bJe = diag(bRv, bRv) · (flange Jacobian in <v>, arm columns, angular rows first)``;
         the base is rigid on the vehicle, so the point velocity is the same in both frames.
         """
-        return self._model._bRv6 @ self._J_flange[ANGULAR_FIRST, 6:]
+        # (np.dot: the same BLAS dgemm as ``@``, bit for bit, with less call overhead)
+        return np.dot(
+            self._model._bRv6, _gather(self._J_flange, "bJe", (ANGULAR_FIRST, slice(6, None)))
+        )
 
     @lazy
     def dbJe_dq(self) -> np.ndarray:
@@ -325,7 +346,7 @@ class Kinematics:
         Arm part ``S_te·diag(vRb, vRb)·bJe``, vehicle part ``[[0, I], [I, −skew(ᵛp_t)]]``
         (docs/tasks.md); both come straight from Pinocchio's tool-frame Jacobian, reordered.
         """
-        return self._J_tool[self._model._tool_rows_cols]
+        return _gather(self._J_tool, "tool", self._model._tool_rows_cols)
 
     @lazy
     def vehicle_linear_jacobian(self) -> np.ndarray:

@@ -73,7 +73,8 @@ def versor_lemma_floats(R1: np.ndarray, R2: np.ndarray) -> list[float]:
     (``s`` ≤ ``VERSOR_LEMMA_SIN_EPS``, ``c > 0``) give ``ρ = 0``; antiparallel ones take the
     reference function.
     """
-    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (R2 @ R1.T).tolist()
+    # (np.dot: the same BLAS product as ``@``, bit for bit, with less call overhead)
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.dot(R2, R1.T).tolist()
     hx, hy, hz = (m21 - m12) / 2.0, (m02 - m20) / 2.0, (m10 - m01) / 2.0
     s = math.sqrt(hx * hx + hy * hy + hz * hz)
     c = (m00 + m11 + m22 - 1.0) / 2.0
