@@ -15,6 +15,7 @@ from hqp.robots.transforms import homogeneous, rot
 
 import hqp
 from hqp.bells import dec
+from hqp.rotations import VERSOR_LEMMA_SIN_EPS
 
 from .task_base import BAND_EPS, UVMSTask, banded_bound, saturated, versor_lemma_floats
 
@@ -52,26 +53,50 @@ class ToolPosition(UVMSTask):
         "goal_position": [0.0, 0.0, 0.0],
         "goal_rpy": [0.0, 0.0, 0.0],
     }
+    gain: float  # 1/s, set from the parameters by UVMSTask.__init__
+    saturation: float  # per 3-block, of the reference rate
 
     def __init__(self, name, nv, **params):
         super().__init__(name, nv, **params)
         self.wTg = homogeneous(rot(*self.goal_rpy), self.goal_position)
         self._wRg = self.wTg[:3, :3].copy()
         self._goal_position = self.wTg[:3, 3].copy()
+        self._goal = np.vstack((self._wRg, self._goal_position))  # (4 × 3: the kernel's goal)
 
     def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
+        if not _TOOL_ROWS:  # numba compiles (or loads its cache) on the first step
+            from .tool_compiled import tool_rows
+
+            _TOOL_ROWS.append(tool_rows)
+        xdot = np.empty(6)
+        # vRg, the versor lemma, lin and the saturations in one call (scenarios/tool_compiled)
+        error, ok = _TOOL_ROWS[0](
+            kin.wRv, kin.vTt, kin.eta, self._goal, self.gain, self.saturation,
+            VERSOR_LEMMA_SIN_EPS, xdot,
+        )  # fmt: skip
+        if not ok:  # antiparallel frames: the reference versor lemma's special case
+            xdot, error = self.reference_rows(kin)
+        return self._equality(kin.tool_jacobian, xdot, None, phase), error
+
+    def reference_rows(self, kin) -> tuple[np.ndarray, float]:
+        """``(ẋ, ‖lin‖)`` by numpy (BLAS products) and floats: the readable path of the compiled
+        :func:`.tool_compiled.tool_rows`, and its fallback at antiparallel frames."""
         wRv, vTt = kin.wRv, kin.vTt
-        vRg = wRv.T @ self._wRg
-        rx, ry, rz = versor_lemma_floats(vRg, vTt[:3, :3])
+        wRv_t = wRv.T
+        rx, ry, rz = versor_lemma_floats(np.dot(wRv_t, self._wRg), vTt[:3, :3])
         # ʷp_v = η[:3], the same numbers as wTv[:3, 3] without building the 4 × 4 wTv
-        lin = (wRv.T @ (self._goal_position - kin.eta[:3]) - vTt[:3, 3]).tolist()
+        lin = (np.dot(wRv_t, self._goal_position - kin.eta[:3]) - vTt[:3, 3]).tolist()
         g, limit = self.gain, self.saturation
         xdot = saturated([g * -rx, g * -ry, g * -rz], limit) + saturated(
             [g * lin[0], g * lin[1], g * lin[2]], limit
         )
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
-        return self._equality(kin.tool_jacobian, np.array(xdot), None, phase), error
+        return np.array(xdot), error
+
+
+#: :func:`.tool_compiled.tool_rows`, imported on first use.
+_TOOL_ROWS: list[Callable] = []
 
 
 class JointLimits(UVMSTask):
