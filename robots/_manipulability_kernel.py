@@ -103,3 +103,27 @@ def _gradient(Je, X, mu, grad):  # pragma: no cover (compiled)
         b0 += d0
         b1 += d1
         b2 += d2
+
+
+@njit(cache=True)
+def flange_jacobian(J, bRv6, out):  # pragma: no cover (compiled)
+    """``out = bRv6 · J[[3, 4, 5, 0, 1, 2], 6:]`` (6 × n_arm): :attr:`Kinematics.bJe` from
+    Pinocchio's flange Jacobian (rows ``[v; ω]``, columns ``[free flyer (6); q̇]``), the product
+    written out (numpy's is a BLAS call, which rounds with fused multiply-adds: the two agree to
+    round-off, tests/test_fast_kinematics.py)."""
+    n = J.shape[1] - 6
+    for i in range(6):
+        for c in range(n):
+            s = 0.0
+            for k in range(6):
+                s += bRv6[i, k] * J[(k + 3) % 6, 6 + c]
+            out[i, c] = s
+
+
+@njit(cache=True)
+def flange_manipulability(J, bRv6, min_sv, grad):  # pragma: no cover (compiled)
+    """:func:`manipulability_and_gradient` of ``bJe`` = :func:`flange_jacobian` ``(J, bRv6)``:
+    one call from Pinocchio's Jacobian to ``(μ, ok)`` and ``grad``."""
+    Je = np.empty((6, J.shape[1] - 6))
+    flange_jacobian(J, bRv6, Je)
+    return manipulability_and_gradient(Je, min_sv, grad)

@@ -163,9 +163,9 @@ def _compiled() -> Callable:
     """The compiled manipulability (imported on first use: numba compiles or loads its cache
     then, not when the robots package is imported)."""
     if not _COMPILED:
-        from ._manipulability_kernel import manipulability_and_gradient
+        from ._manipulability_kernel import flange_manipulability
 
-        _COMPILED.append(manipulability_and_gradient)
+        _COMPILED.append(flange_manipulability)
     return _COMPILED[0]
 
 
@@ -265,13 +265,13 @@ class Kinematics:
     @lazy
     def _compiled_manipulability(self) -> tuple[float, np.ndarray] | None:
         """``(μ, [Jμ, 0₁ₓ₆])`` (the 1 × nv row of :attr:`manipulability_jacobian`) from
-        :func:`robots._manipulability_kernel.manipulability_and_gradient`, or None where it
-        declines (not positive definite, or a singular value near the damping of
-        :func:`regularized_pinv`): then the readable path below answers."""
-        J = self.bJe
-        n = J.shape[1]
+        :func:`robots._manipulability_kernel.flange_manipulability` (``bJe`` formed inside the
+        call, from Pinocchio's flange Jacobian), or None where it declines (not positive
+        definite, or a singular value near the damping of :func:`regularized_pinv`): then the
+        readable path below answers."""
+        n = self._model.n_arm
         row = np.zeros((1, n + 6))  # [Jμ, 0₁ₓ₆]: the kernel writes Jμ straight into the row
-        mu, ok = _compiled()(J, NORMAL_EQUATIONS_MIN_SV, row[0, :n])
+        mu, ok = _compiled()(self._J_flange, self._model._bRv6, NORMAL_EQUATIONS_MIN_SV, row[0, :n])
         return (mu, row) if ok else None
 
     @lazy

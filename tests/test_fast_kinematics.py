@@ -7,9 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hqp.robots.kinematics import manipulability_gradient, regularized_pinv
-from hqp.scenarios.task_base import saturated, versor_lemma_floats
+from hqp.scenarios.task_base import dec01, inc01, saturated, versor_lemma_floats
 
 from hqp import robots
+from hqp.bells import dec, inc
 from hqp.rotations import saturate, versor_lemma
 
 #: Agreement of two evaluations of one formula in different operation orders (relative).
@@ -111,3 +112,50 @@ def test_float_versor_lemma_is_the_reference_versor_lemma():
 def test_float_saturation_is_the_reference_saturation():
     for values in ([0.1, -0.7, 0.3], [0.1, 0.2, 0.05], [-2.0, 2.0, 0.0]):
         assert saturated(values, 0.5) == saturate(values, 0.5).tolist()
+
+
+#: The compiled bJe against numpy's BLAS product: the two round differently (fused multiply-adds
+#: in OpenBLAS), a few ulp of the largest entry (relative to it).
+FLANGE_ROUND_OFF = 1e-14
+
+
+def _flange_jacobians(count, seed):
+    """(compiled bJe, numpy bJe) on random joint configurations of every robot/arm pair."""
+    from hqp.robots._manipulability_kernel import flange_jacobian
+
+    rng = np.random.default_rng(seed)
+    for i in range(count):
+        model = robots.load(*ROBOTS[i % len(ROBOTS)])
+        kin = model.kinematics(np.zeros(6), rng.uniform(model.jlmin - 0.2, model.jlmax + 0.2))
+        fast = np.empty((6, model.n_arm))
+        flange_jacobian(kin._J_flange, model._bRv6, fast)
+        yield fast, kin.bJe, (kin._J_flange, model._bRv6, flange_jacobian)
+
+
+def test_compiled_flange_jacobian_is_bJe_to_round_off():
+    for fast, slow, _ in _flange_jacobians(400, 4):
+        assert np.abs(fast - slow).max() <= FLANGE_ROUND_OFF * np.abs(slow).max()
+
+
+def test_compiled_flange_jacobian_comparison_catches_a_1e12_error():
+    for fast, slow, _ in _flange_jacobians(40, 5):
+        i = np.unravel_index(np.argmax(np.abs(slow)), slow.shape)
+        fast[i] *= 1.0 + 1e-12
+        assert np.abs(fast - slow).max() > FLANGE_ROUND_OFF * np.abs(slow).max()
+
+
+def test_compiled_flange_jacobian_is_its_python_function_bit_for_bit():
+    for fast, _, (J, bRv6, kernel) in _flange_jacobians(40, 6):
+        slow = np.empty_like(fast)
+        kernel.py_func(J, bRv6, slow)
+        assert fast.tobytes() == slow.tobytes()
+
+
+def test_float_bells_are_hqp_bells_bit_for_bit():
+    rng = np.random.default_rng(8)
+    for _ in range(2000):
+        lo = float(rng.uniform(-2.0, 2.0))
+        hi = lo + float(rng.choice([rng.uniform(1e-6, 3.0), 1]))  # an int width too
+        x = float(rng.choice([rng.uniform(lo - 1.0, hi + 1.0), lo, hi]))
+        assert inc01(lo, hi, x).hex() == float(inc(lo, hi, 0.0, 1.0, x)).hex()
+        assert dec01(lo, hi, x).hex() == float(dec(lo, hi, 0.0, 1.0, x)).hex()
