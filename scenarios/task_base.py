@@ -55,6 +55,19 @@ def banded_bound(reference: float, activation: float, relax: float, side: str) -
     return reference - slack if side == "lower" else reference + slack
 
 
+def inc01(xmin: float, xmax: float, x: float) -> float:
+    """:func:`hqp.bells.inc` ``(xmin, xmax, 0, 1, x)`` of numbers: its scalar path without the
+    type dispatch (the same operations; ``(1 − 0)·y + 0 = y`` exactly, ``y ≥ +0``)."""
+    s = min(max((x - xmin) / (xmax - xmin), 0.0), 1.0)
+    return 0.5 * math.cos(math.pi * s + math.pi) + 0.5
+
+
+def dec01(xmin: float, xmax: float, x: float) -> float:
+    """:func:`hqp.bells.dec` ``(xmin, xmax, 0, 1, x)`` of numbers (see :func:`inc01`)."""
+    s = min(max((x - xmin) / (xmax - xmin), 0.0), 1.0)
+    return 0.5 * math.cos(math.pi * s) + 0.5
+
+
 def saturated(values: list[float], limit: float) -> list[float]:
     """:func:`hqp.rotations.saturate` on a list of floats: scaled by ``limit / max|xᵢ|`` when
     that maximum exceeds ``limit`` (the same operations, so the same numbers)."""
@@ -168,6 +181,21 @@ class UVMSTask:
         if activation is not None or phase != 1.0:
             a = self._total_activation(activation, phase, J.shape[0])
         return hqp.Equality.trusted(J, b, name=self.name, activation=a, icat=self.icat)
+
+    def _rows(self, J, b, phase):
+        """:meth:`_equality` at ``A = I`` of a ``b`` the catalogue built itself (a float64
+        vector of ``J.shape[0]`` entries): no checks of ``b``, positional arguments."""
+        if phase == 1.0:
+            return hqp.Equality.trusted(J, b, self.name, None, self.icat)
+        return self._equality(J, b, None, phase)
+
+    def _zeros(self, m: int) -> np.ndarray:
+        """A zero reference of m entries, shared by every step's task (cached, read-only)."""
+        cache: dict[int, np.ndarray] = self.__dict__.setdefault("_zero_rows", {})
+        z = cache.get(m)
+        if z is None:
+            z = cache[m] = _read_only(np.zeros(m))
+        return z
 
     def _inequality(self, J, lower, upper, xdot, activation, phase):
         """``lower ≤ J ẏ ≤ upper`` (``None``: free side) tracking ``ẋ`` in iCAT."""

@@ -14,10 +14,9 @@ import numpy as np
 from hqp.robots.transforms import homogeneous, rot
 
 import hqp
-from hqp.bells import dec
 from hqp.rotations import VERSOR_LEMMA_SIN_EPS
 
-from .task_base import BAND_EPS, UVMSTask, banded_bound, saturated, versor_lemma_floats
+from .task_base import BAND_EPS, UVMSTask, banded_bound, dec01, saturated, versor_lemma_floats
 
 
 class Manipulability(UVMSTask):
@@ -30,7 +29,7 @@ class Manipulability(UVMSTask):
     def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
         mu = kin.manipulability
-        a = dec(self.mu_low, self.mu_high, 0.0, 1.0, mu)
+        a = dec01(self.mu_low, self.mu_high, mu)
         xdot = self.gain * (self.target - mu)
         relax = self.gain * (self.mu_high - self.mu_low)
         lower = banded_bound(xdot, a, relax, "lower")
@@ -77,7 +76,7 @@ class ToolPosition(UVMSTask):
         )  # fmt: skip
         if not ok:  # antiparallel frames: the reference versor lemma's special case
             xdot, error = self.reference_rows(kin)
-        return self._equality(kin.tool_jacobian, xdot, None, phase), error
+        return self._rows(kin.tool_jacobian, xdot, phase), error
 
     def reference_rows(self, kin) -> tuple[np.ndarray, float]:
         """``(ẋ, ‖lin‖)`` by numpy (BLAS products) and floats: the readable path of the compiled
@@ -163,5 +162,6 @@ class PreferredArmShape(UVMSTask):
         q_pref = ctx.model.q_pref if self.q_pref is None else self.q_pref
         k = q_pref.size
         J = self._selection(0, k)
-        err = q_pref - ctx.kin.q[:k]
-        return self._equality(J, self.gain * err, None, phase), math.sqrt(err.dot(err))
+        q = ctx.kin.q
+        err = q_pref - (q if k == q.size else q[:k])  # (no slice view for the whole arm)
+        return self._rows(J, self.gain * err, phase), math.sqrt(err.dot(err))

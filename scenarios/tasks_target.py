@@ -10,10 +10,9 @@ import math
 
 import numpy as np
 
-from hqp.bells import inc
 from hqp.rotations import REDUCED_VERSOR_LEMMA_EPS
 
-from .task_base import DIRECTION_EPS, UVMSTask, banded_bound
+from .task_base import DIRECTION_EPS, UVMSTask, banded_bound, inc01
 
 
 class _TargetTask(UVMSTask):
@@ -75,13 +74,14 @@ class AlignmentToTarget(_TargetTask):
             nx, ny, nz = rho[0] / theta, rho[1] / theta, rho[2] / theta
             # rows (−n_z d_y, n_z d_x, 0)·wRv/‖d‖² and n·wRv, negated
             d2 = dist**2
-            J[0, self.n_arm : self.n_arm + 3] = [
-                (nz * dy * r0[c] - nz * dx * r1[c]) / d2 for c in range(3)
-            ]
-            J[0, self.n_arm + 3 :] = [-(nx * r0[c] + ny * r1[c] + nz * r2[c]) for c in range(3)]
+            # (one store per entry: no comprehensions, no list-to-array conversions)
+            row, n = J[0], self.n_arm
+            for c in range(3):
+                row[n + c] = (nz * dy * r0[c] - nz * dx * r1[c]) / d2
+                row[n + 3 + c] = -(nx * r0[c] + ny * r1[c] + nz * r2[c])
         push = self.bias * min(1.0, theta / self.bias_width) if self.bias else 0.0
         xdot = -(self.gain * theta + push)
-        a = inc(self.theta_low, self.theta_high, 0.0, 1.0, theta)
+        a = inc01(self.theta_low, self.theta_high, theta)
         relax = self.gain * (self.theta_high - self.theta_low)
         upper = banded_bound(xdot, a, relax, "upper")
         return self._inequality(J, None, upper, xdot, a, phase), theta
@@ -101,8 +101,10 @@ class DistanceToTarget(_TargetTask):
         if r > DIRECTION_EPS:
             r0, r1, _ = ctx.kin.wRv.tolist()
             ux, uy = dx / r, dy / r
-            J[0, self.n_arm : self.n_arm + 3] = [-(ux * r0[c] + uy * r1[c]) for c in range(3)]
+            row, n = J[0], self.n_arm
+            for c in range(3):
+                row[n + c] = -(ux * r0[c] + uy * r1[c])
         xdot = self.gain * (self.r_goal - r)
-        a = inc(self.r_max - self.delta, self.r_max, 0.0, 1.0, r)
+        a = inc01(self.r_max - self.delta, self.r_max, r)
         upper = banded_bound(xdot, a, self.gain * self.delta, "upper")
         return self._inequality(J, None, upper, xdot, a, phase), r

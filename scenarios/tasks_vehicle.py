@@ -12,10 +12,17 @@ import numpy as np
 from hqp.robots.transforms import homogeneous, rot
 
 import hqp
-from hqp.bells import dec, inc
 from hqp.rotations import REDUCED_VERSOR_LEMMA_EPS
 
-from .task_base import DIRECTION_EPS, UVMSTask, banded_bound, saturated, versor_lemma_floats
+from .task_base import (
+    DIRECTION_EPS,
+    UVMSTask,
+    banded_bound,
+    dec01,
+    inc01,
+    saturated,
+    versor_lemma_floats,
+)
 
 
 class HorizontalAttitude(UVMSTask):
@@ -42,7 +49,7 @@ class HorizontalAttitude(UVMSTask):
             sin = math.sin(theta)
             phi_x, phi_y = ay * theta / sin, -ax * theta / sin
         tilt = math.sqrt(phi_x * phi_x + phi_y * phi_y)
-        a = inc(self.phi_low, self.phi_high, 0.0, 1.0, tilt)
+        a = inc01(self.phi_low, self.phi_high, tilt)
         if tilt <= DIRECTION_EPS:
             return self._inequality(self._vehicle_rows(), None, None, 0.0, a, phase), tilt
         xdot = -self.gain * tilt
@@ -108,7 +115,7 @@ class VehiclePosition(UVMSTask):
             J = np.zeros((3, self.nv))
             J[:, n + 3 :] = wRv
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
-        return self._equality(J, np.array(xdot), None, phase), error
+        return self._rows(J, np.array(xdot), phase), error
 
 
 def _altitude_row(ctx) -> np.ndarray:
@@ -143,7 +150,7 @@ class MinimumAltitude(UVMSTask):
         if not math.isfinite(a):  # no floor in sensor range: nothing to keep away from
             return self._inequality(J, None, None, 0.0, 0.0, phase), a
         h = self.h_min + self.buffer
-        act = dec(h, h + self.delta, 0.0, 1.0, a)
+        act = dec01(h, h + self.delta, a)
         xdot = min(self.gain * (self.h_min - a) + self.bias, self.saturation)
         lower = banded_bound(xdot, act, self.gain * self.delta, "lower")
         return self._inequality(J, lower, None, xdot, act, phase), a
@@ -158,7 +165,7 @@ class Altitude(UVMSTask):
         a = ctx.altitude
         err = (self.target - a) if math.isfinite(a) else -self.saturation / max(self.gain, 1e-12)
         xdot = min(max(self.gain * err, -self.saturation), self.saturation)
-        return self._equality(_altitude_row(ctx), np.array([xdot]), None, phase), a
+        return self._rows(_altitude_row(ctx), np.array((xdot,)), phase), a
 
 
 class VehicleNullVelocity(UVMSTask):
@@ -167,8 +174,7 @@ class VehicleNullVelocity(UVMSTask):
     defaults = {}
 
     def evaluate(self, ctx, phase=1.0):
-        J = self._selection(self.n_arm, 6)
-        return self._equality(J, np.zeros(6), None, phase), 0.0
+        return self._rows(self._selection(self.n_arm, 6), self._zeros(6), phase), 0.0
 
 
 class VehicleVelocityConstraint(UVMSTask):
