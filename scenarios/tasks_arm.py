@@ -65,11 +65,11 @@ class ToolPosition(UVMSTask):
     def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
         if not _TOOL_ROWS:  # numba compiles (or loads its cache) on the first step
-            from .tool_compiled import tool_rows
+            from .pose_compiled import tool_rows
 
             _TOOL_ROWS.append(tool_rows)
         xdot = np.empty(6)
-        # vRg, the versor lemma, lin and the saturations in one call (scenarios/tool_compiled)
+        # vRg, the versor lemma, lin and the saturations in one call (scenarios/pose_compiled)
         error, ok = _TOOL_ROWS[0](
             kin.wRv, kin.vTt, kin.eta, self._goal, self.gain, self.saturation,
             VERSOR_LEMMA_SIN_EPS, xdot,
@@ -80,7 +80,7 @@ class ToolPosition(UVMSTask):
 
     def reference_rows(self, kin) -> tuple[np.ndarray, float]:
         """``(ẋ, ‖lin‖)`` by numpy (BLAS products) and floats: the readable path of the compiled
-        :func:`.tool_compiled.tool_rows`, and its fallback at antiparallel frames."""
+        :func:`.pose_compiled.tool_rows`, and its fallback at antiparallel frames."""
         wRv, vTt = kin.wRv, kin.vTt
         wRv_t = wRv.T
         rx, ry, rz = versor_lemma_floats(np.dot(wRv_t, self._wRg), vTt[:3, :3])
@@ -94,7 +94,7 @@ class ToolPosition(UVMSTask):
         return np.array(xdot), error
 
 
-#: :func:`.tool_compiled.tool_rows`, imported on first use.
+#: :func:`.pose_compiled.tool_rows`, imported on first use.
 _TOOL_ROWS: list[Callable] = []
 
 

@@ -7,12 +7,13 @@ angles in rad. Single numbers are computed with ``math`` (see :mod:`.task_base`)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from hqp.robots.transforms import homogeneous, rot
 
 import hqp
-from hqp.rotations import REDUCED_VERSOR_LEMMA_EPS
+from hqp.rotations import REDUCED_VERSOR_LEMMA_EPS, VERSOR_LEMMA_SIN_EPS
 
 from .task_base import (
     DIRECTION_EPS,
@@ -72,6 +73,9 @@ class VehiclePosition(UVMSTask):
         "goal": [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         "components": "both",
     }
+    gain: float  # 1/s, set from the parameters by UVMSTask.__init__
+    saturation_linear: float  # m/s
+    saturation_angular: float  # rad/s
 
     def __init__(self, name, nv, **params):
         super().__init__(name, nv, **params)
@@ -85,9 +89,35 @@ class VehiclePosition(UVMSTask):
         self._wRg = self.wTg[:3, :3].copy()
         self._linear = self.components in ("both", "linear")
         self._angular = self.components in ("both", "angular")
+        self._goal = np.vstack((self._wRg, self.wTg[:3, 3]))  # (4 × 3: the kernel's goal)
+        # the kernel's (linear, angular) saturations, −1 for a block left out
+        self._limits = np.array(
+            [
+                float(self.saturation_linear) if self._linear else -1.0,
+                float(self.saturation_angular) if self._angular else -1.0,
+            ]
+        )
 
     def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
+        if not _VEHICLE_ROWS:  # numba compiles (or loads its cache) on the first step
+            from .pose_compiled import vehicle_rows
+
+            _VEHICLE_ROWS.append(vehicle_rows)
+        m = 6 if self._linear and self._angular else 3
+        J, xdot = np.zeros((m, self.nv)), np.empty(m)
+        # the position error, the versor lemma, the saturations and the wRv blocks of J in one
+        # call (scenarios/pose_compiled)
+        error, ok = _VEHICLE_ROWS[0](
+            kin.wRv, kin.eta, self._goal, self.gain, self._limits, VERSOR_LEMMA_SIN_EPS, J, xdot
+        )
+        if not ok:  # antiparallel to the goal: the reference versor lemma's special case
+            J, xdot, error = self.reference_rows(kin)
+        return self._rows(J, xdot, phase), error
+
+    def reference_rows(self, kin) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(J, ẋ, ‖lin‖)`` by numpy and floats: the readable path of the compiled
+        :func:`.pose_compiled.vehicle_rows`, and its fallback at antiparallel frames."""
         wRv = kin.wRv
         # CartError(wTg, wTv): ang = −ρ(wRg, wRv), lin = wp_g − wp_v
         rx, ry, rz = versor_lemma_floats(self._wRg, wRv)
@@ -115,7 +145,11 @@ class VehiclePosition(UVMSTask):
             J = np.zeros((3, self.nv))
             J[:, n + 3 :] = wRv
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
-        return self._rows(J, np.array(xdot), phase), error
+        return J, np.array(xdot), error
+
+
+#: :func:`.pose_compiled.vehicle_rows`, imported on first use.
+_VEHICLE_ROWS: list[Callable] = []
 
 
 def _altitude_row(ctx) -> np.ndarray:
