@@ -105,7 +105,7 @@ class Simulation:
         return Trajectory(
             columns=log.columns,
             action_names=[a.name for a in sc.actions],
-            task_params={n: vars(task) for n, task in self.tasks.items()},
+            task_params={n: _parameters(task) for n, task in self.tasks.items()},
             completed_at=list(self.mission.completed_at),
             complete=self.mission.complete,
             steps=steps,
@@ -154,6 +154,11 @@ class Simulation:
         eta = kin.eta
         wRv = robots.rot(eta[3], eta[4], eta[5])
         return np.concatenate([wRv.T @ coord.velocity(t), np.zeros(3)])
+
+
+def _parameters(task) -> dict:
+    """A task's public attributes (its parameters), not the arrays it precomputes from them."""
+    return {k: v for k, v in vars(task).items() if not k.startswith("_")}
 
 
 class _Log:

@@ -88,3 +88,13 @@ def test_action_switch_is_smooth(tmp_path, solver):
     abrupt = _switch_jump(_landing_scenario(tmp_path, 0.005), solver)
     assert smooth < SWITCH_JUMP_BOUND
     assert abrupt > 5 * SWITCH_JUMP_BOUND  # the bound discriminates: without phasing, a jump
+
+
+def test_a_run_records_the_task_parameters_not_their_precomputed_arrays():
+    sim = Simulation(spec.load("q1"), hqp.CascadeQP("quadprog"))
+    traj = sim.run(duration=0.05)
+    for name, params in traj.task_params.items():
+        assert params["name"] == name
+        assert not [k for k in params if k.startswith("_")], name
+    goal = traj.task_params["vehicle_position"]["goal"]
+    assert np.array_equal(np.asarray(goal, float), sim.tasks["vehicle_position"].goal)
