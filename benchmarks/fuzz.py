@@ -15,7 +15,8 @@ beyond), *unrepresentable* (beyond double precision, below), *raised* (any excep
 did not certify itself are counted apart and judge nothing.
 
 Where a solver is *wrong* against ``lexref`` (double precision), the case is settled against the
-50-digit optimum of ``tests/lexmp.py`` when that one certifies itself (as the test suite does);
+50-digit optimum of ``tests/lexmp.py`` (its own lexicographic active-set solve, structures
+suggested by the reference's and the solvers' points) when it certifies itself;
 the criterion stays the same. The exact optimum is then rounded to double and its levels
 evaluated in exact arithmetic: if even that point misses the criterion, no double-precision
 answer need meet it, and a solver no farther than the rounded optimum counts *unrepresentable*
@@ -181,7 +182,9 @@ def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
     lexmp = _lexmp()
     if lexmp is None:
         return
-    exact = lexmp.solve(bounds)
+    # The answers only suggest structures to try where the reference's does not certify; the
+    # 50-digit certificate is lexmp's own (tests/lexmp.py).
+    exact = lexmp.solve(bounds, [x for x in got if x is not None])
     if not exact.certified:
         return
     want = exact.residuals

@@ -77,8 +77,16 @@ class LsiProblem:
         y = self.M @ v
         return np.maximum(self.lo - y, 0.0) + np.maximum(y - self.up, 0.0)
 
+    def own_scale(self, v: np.ndarray) -> np.ndarray:
+        """Per row, the round-off scale of that row alone: ``offset + |M_i|·|v|`` (never above
+        :meth:`row_scale`, the rows being unit). A row that does not contain a long component
+        of ``v`` (the slack of a row of norm 4e-6, 4.7e5 long) is not judged against it: judged
+        against ``‖v‖``, a higher level's lock was left violated by 15× the tolerance of ẏ
+        (fuzz ``scaled`` 2026006932, level 0 off by 1.4e-4)."""
+        return self.offset + np.abs(self.M) @ np.abs(v) + 1e-300
+
     def feasible(self, v: np.ndarray, tol: float) -> bool:
-        return bool(np.all(self.violation(v) <= tol * self.row_scale(v)))
+        return bool(np.all(self.violation(v) <= tol * self.own_scale(v)))
 
 
 def graded_lstsq(A: np.ndarray, b: np.ndarray, rcond: float, scale: float | None = None):

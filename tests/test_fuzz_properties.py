@@ -188,7 +188,7 @@ class _Exact:
     def __init__(self, rounded):
         self.rounded = rounded
 
-    def solve(self, bounds):
+    def solve(self, bounds, guesses=()):
         from types import SimpleNamespace
 
         return SimpleNamespace(certified=True, residuals=[0.0, 1.0], x=None)

@@ -1,0 +1,108 @@
+"""The 50-digit lexicographic solve (tests/lexmp.py) and what it settled (docs/numerics.md §6).
+
+``lexmp`` is the judge where the double-precision reference and hqp disagree, so it is tested
+on its own: a hierarchy whose optimum is known by hand, the definition's rank on rows that are
+dependent only to round-off, and agreement with ``lexref`` where that one is right. Then the
+fuzz cases of the 10 000-case run where every backend missed ``lexref`` at the same level: the
+50-digit optimum certifies itself there, and every backend meets it — the reference was off.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import fuzz_cases as F
+import lexref
+import numpy as np
+import pytest
+
+import hqp
+from hqp.backends import PREFERRED_BACKENDS
+
+lexmp = pytest.importorskip("lexmp")
+BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
+
+
+def _bounds(name, seed):
+    levels = F.case(name, seed)
+    return F.to_bounds(levels, F.n_vars(levels))
+
+
+def test_a_two_variable_hierarchy_by_hand():
+    """x₀ ≤ 1; then x₀ = 2, x₁ = 1 (x₀ held at its bound: ‖w‖² = 1); then x₀ + x₁ = 5, with
+    nothing left free (‖w‖² = (2 − 5)² = 9); then x₁ ≥ 3, against the pinned x₁ = 1 (4)."""
+    inf = np.inf
+    levels = [
+        (np.array([[1.0, 0.0]]), np.array([-inf]), np.array([1.0])),
+        (np.eye(2), np.array([2.0, 1.0]), np.array([2.0, 1.0])),
+        (np.array([[1.0, 1.0]]), np.array([5.0]), np.array([5.0])),
+        (np.array([[0.0, 1.0]]), np.array([3.0]), np.array([inf])),
+    ]
+    exact = lexmp.solve(levels)
+    assert exact.certified
+    assert exact.residuals == [0.0, 1.0, 9.0, 4.0]
+    assert np.array_equal(exact.x, [1.0, 1.0])
+
+
+def test_a_lock_held_by_a_lower_level_and_released_where_it_does_not_bind():
+    """Level 0: 0 ≤ x₀ ≤ 1 and 0 ≤ x₁ ≤ 1 (met, so locks); level 1: x₀ + x₁ = 3 wants both at
+    their upper bounds (‖w‖² = 1); level 2: x₀ − x₁ = 1 has no freedom left (‖w‖² = 1)."""
+    levels = [
+        (np.eye(2), np.zeros(2), np.ones(2)),
+        (np.array([[1.0, 1.0]]), np.array([3.0]), np.array([3.0])),
+        (np.array([[1.0, -1.0]]), np.array([1.0]), np.array([1.0])),
+    ]
+    exact = lexmp.solve(levels)
+    assert exact.certified
+    assert exact.residuals == [0.0, 1.0, 1.0]
+
+
+def test_rows_dependent_to_round_off_follow_the_definitions_rank():
+    """A row that is a combination of higher rows computed in double is, in 50 digits, 1e-17
+    off their span: met exactly there, its level would be 0. By the definition's rank (§4) it
+    is dependent, and its conflict stays (‖w‖² 1.93, as lexref and hqp)."""
+    bounds = _bounds("rank-deficient", 31000126)
+    exact = lexmp.solve(bounds)
+    ref = lexref.solve(bounds)
+    assert exact.certified and ref.certified
+    assert F.first_wrong_level(ref.residuals, exact.residuals) is None
+    assert exact.residuals[2] > 1.0
+
+
+@pytest.mark.parametrize(
+    "name, seed",
+    [("infeasible", 31000145), ("infeasible", 31000129), ("mixed", 31000137), ("tiny", 9)],
+)
+def test_agrees_with_the_reference_where_both_certify(name, seed):
+    bounds = _bounds(name, seed)
+    exact, ref = lexmp.solve(bounds), lexref.solve(bounds)
+    assert exact.certified and ref.certified
+    assert F.first_wrong_level(ref.residuals, exact.residuals) is None
+
+
+@pytest.mark.parametrize(
+    "name, seed, level",
+    [
+        ("near-singular", 2026006334, 6),
+        ("scaled", 2026006375, 5),
+        ("near-singular", 5000051, 4),
+        ("scaled", 5000144, 3),
+    ],
+)
+def test_where_the_reference_is_off_every_backend_meets_the_50_digit_optimum(name, seed, level):
+    """Cases of the 10 000-case run (and of seed 5) wrong on every backend at the same level:
+    the reference's own point, evaluated exactly, misses the certified 50-digit optimum there,
+    and every backend's answer (evaluated exactly) meets it."""
+    bounds = _bounds(name, seed)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    ref = lexref.solve(bounds)
+    at_ref = lexmp.exact_residuals(bounds, ref.x)
+    assert F.first_wrong_level(at_ref, exact.residuals) == level
+    tasks = F.to_hqp(F.case(name, seed))
+    for backend in BACKENDS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = hqp.CascadeQP(backend).solve(tasks)
+        got = lexmp.exact_residuals(bounds, sol.x)
+        assert F.first_wrong_level(got, exact.residuals) is None, backend

@@ -1,0 +1,52 @@
+"""A row's feasibility is judged against the round-off of its own terms (hqp/active_set.py).
+
+Fuzz case ``scaled`` 2026006932 (the 10 000-case run, quadprog and numba through its
+fallback): a level-3 row of norm 4e-6 has a unit slack 4.7e5 long, and the level QP's
+variable ``v`` is that long. Its feasibility test, ``tol · (‖v‖ + ‖ẏ‖)``, let a lock of level 0
+(a row of norm 2.8e5, not containing the slack) be violated by 15× the tolerance of ``ẏ``:
+level 0 came out 1.4e-4 instead of 0. Each row is now judged against ``‖ẏ‖ + |M_i|·|v|``.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import fuzz_cases as F
+import numpy as np
+import pytest
+
+import hqp
+from hqp.active_set import LsiProblem
+from hqp.numerics import DEFAULT_NUMERICS
+
+lexmp = pytest.importorskip("lexmp")
+
+
+def test_a_long_slack_does_not_loosen_the_rows_without_it():
+    """v = (u, s): row 0 holds u ≤ 0 (a lock), row 1 is the slack's; s is 1e6 long."""
+    M = np.eye(2)
+    p = LsiProblem(np.eye(2), np.zeros(2), M, np.array([-np.inf, 0.0]), np.array([0.0, 2e6]), 1e3)
+    tol = DEFAULT_NUMERICS.feasibility_tol
+    off = np.array([1e-7, 1e6])  # u violates its bound by 1e-7 = 100 tol · ‖ẏ‖
+    assert not p.feasible(off, tol)
+    assert p.feasible(np.array([1e-10, 1e6]), tol)  # 0.1 tol · ‖ẏ‖: round-off, feasible
+    # the scale is never above the normwise one: nothing is loosened
+    assert np.all(p.own_scale(off) <= p.row_scale(off))
+
+
+def _exact_everywhere(backend: str) -> bool:
+    levels = F.case("scaled", 2026006932)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = hqp.CascadeQP(backend).solve(F.to_hqp(levels))
+    return F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+
+
+def test_scaled_2026006932_meets_the_50_digit_optimum(monkeypatch):
+    assert _exact_everywhere("quadprog")
+    # The criterion can fail: with the normwise scale the same cascade misses level 0.
+    monkeypatch.setattr(LsiProblem, "own_scale", LsiProblem.row_scale)
+    assert not _exact_everywhere("quadprog")
