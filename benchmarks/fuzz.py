@@ -11,8 +11,9 @@ each backend, plus the compiled kernel (``numba``: ``kernel="numba"`` on quadpro
 reference fallback). Per backend and class it prints: cases whose reference certified itself,
 *exact* (every level's ‖w_k‖² within 1e-8 relative or 1e-10 absolute), *wrong* (some level
 beyond), *unrepresentable* (beyond double precision, below), *raised* (any exception),
-*fallback* (``Solution.fallbacks`` not empty) and the median solve time. Cases whose reference
-did not certify itself are counted apart and judge nothing.
+*fallback* (``Solution.fallbacks`` not empty) and the median solve time. A case whose reference
+does not certify itself is judged by the 50-digit solve of ``tests/lexmp.py`` alone where that
+one certifies; cases neither certifies are counted apart and judge nothing.
 
 Where a solver is *wrong* against ``lexref`` (double precision), the case is settled against the
 50-digit optimum of ``tests/lexmp.py`` (its own lexicographic active-set solve, structures
@@ -118,31 +119,45 @@ def run(n_cases: int, backends: list[str], seed: int, classes: list[str], out=No
     rows: list[dict] = []
     for i in range(n_cases):
         name = classes[i % len(classes)]
-        case_seed = seed * 1_000_003 + i // len(classes)
-        levels = F.case(name, case_seed)
-        ref = lexref.solve(F.to_bounds(levels, F.n_vars(levels)))
-        todo = solvers.items() if ref.certified else [("reference", None)]
-        tasks = F.to_hqp(levels)
-        case_rows: list[dict] = []
-        got: list[object] = []  # each solver's x (None where it raised)
-        for b, solver in todo:
-            row = {"class": name, "seed": case_seed, "solver": b, "first_wrong": "",
-                   "fallback": 0, "ms": "", "judged_by": "lexref", "note": ""}  # fmt: skip
-            if solver is None:
-                row["outcome"] = "uncertified"
-                got.append(None)
-            else:
-                judged, x = _judge(F, solver, tasks, ref.residuals)
-                row.update(judged)
-                got.append(x)
-            case_rows.append(row)
-        if any(r["outcome"] == "wrong" for r in case_rows):
-            _settle(F, F.to_bounds(levels, F.n_vars(levels)), case_rows, got, ref.x)
+        case_rows = judge_case(F, lexref, solvers, name, seed * 1_000_003 + i // len(classes))
         rows += case_rows
         if writer is not None:
             writer.writerows(case_rows)
             out.flush()
     return rows
+
+
+def judge_case(F, lexref, solvers: dict, name: str, case_seed: int) -> list[dict]:
+    """The rows of one case (class ``name``, seed ``case_seed``): one per solver, judged."""
+    levels = F.case(name, case_seed)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    ref = lexref.solve(bounds)
+    # Not certified: the solvers run all the same, and the 50-digit solve judges if it can.
+    judge_anyway = not ref.certified and _lexmp() is not None
+    if not (ref.certified or judge_anyway):
+        return [_uncertified(name, case_seed)]
+    tasks = F.to_hqp(levels)
+    case_rows: list[dict] = []
+    got: list[object] = []  # each solver's x (None where it raised)
+    for b, solver in solvers.items():
+        row = {"class": name, "seed": case_seed, "solver": b, "first_wrong": "",
+               "fallback": 0, "ms": "", "judged_by": "lexref", "note": ""}  # fmt: skip
+        judged, x = _judge(F, solver, tasks, ref.residuals)
+        row.update(judged)
+        got.append(x)
+        case_rows.append(row)
+    if judge_anyway:
+        if not _settle(F, bounds, case_rows, got, None):
+            return [_uncertified(name, case_seed)]
+    elif any(r["outcome"] == "wrong" for r in case_rows):
+        _settle(F, bounds, case_rows, got, ref.x)
+    return case_rows
+
+
+def _uncertified(name: str, seed: int) -> dict:
+    """The one row of a case that neither reference certifies (it judges nothing)."""
+    return {"class": name, "seed": seed, "solver": "reference", "outcome": "uncertified",
+            "first_wrong": "", "fallback": 0, "ms": "", "judged_by": "", "note": ""}  # fmt: skip
 
 
 def _judge(F, solver, tasks, want) -> tuple[dict, object]:
@@ -163,7 +178,7 @@ def _judge(F, solver, tasks, want) -> tuple[dict, object]:
     return judged, sol.x
 
 
-def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
+def _settle(F, bounds, case_rows, got, ref_x=None) -> bool:
     """Re-judge a case some solver got *wrong* against the 50-digit optimum (tests/lexmp.py).
 
     Only where that check certifies itself (else the double-precision reference stands, as in
@@ -178,15 +193,16 @@ def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
     point (docs/numerics.md §6). The double-precision reference's own point ``ref_x`` is a
     double too: when it meets the criterion (exact arithmetic) the case is representable, even
     if the rounded optimum is not (``scaled`` 77000466: level 0 2.6e-10 rounded, 0 at
-    ``ref_x``)."""
+    ``ref_x``). Without ``ref_x`` (the reference did not certify) this judges the case alone.
+    Returns whether the 50-digit solve certified itself (else nothing was changed)."""
     lexmp = _lexmp()
     if lexmp is None:
-        return
+        return False
     # The answers only suggest structures to try where the reference's does not certify; the
     # 50-digit certificate is lexmp's own (tests/lexmp.py).
     exact = lexmp.solve(bounds, [x for x in got if x is not None])
     if not exact.certified:
-        return
+        return False
     want = exact.residuals
     rounded = lexmp.exact_residuals(bounds, exact.x)
     k_r = F.first_wrong_level(rounded, want)
@@ -199,7 +215,7 @@ def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
     for row, x in zip(case_rows, got, strict=True):
         if row["outcome"] not in ("exact", "wrong"):
             continue
-        row["judged_by"] = "lexmp"
+        row["judged_by"] = "lexmp" if ref_x is not None else "lexmp-alone"
         residuals = lexmp.exact_residuals(bounds, x)  # exact, as the 50-digit optimum's
         k = F.first_wrong_level(residuals, want)
         row["first_wrong"] = "" if k is None else k
@@ -212,6 +228,7 @@ def _settle(F, bounds, case_rows, got, ref_x=None) -> None:
         else:
             row["outcome"] = "wrong"
             row["note"] = note
+    return True
 
 
 def _how_far(k: int, got: float, want: float) -> str:
@@ -249,10 +266,12 @@ def table(rows: list[dict]) -> str:
         lines.append(_row(f"**{b}**", "**all**", cells[(b, None)], times[(b, None)]))
     skipped = sum(r["outcome"] == "uncertified" for r in rows)
     judged = len({(r["class"], r["seed"]) for r in rows if r["outcome"] != "uncertified"})
-    settled = len({(r["class"], r["seed"]) for r in rows if r.get("judged_by") == "lexmp"})
+    by_mp = {(r["class"], r["seed"]) for r in rows if r.get("judged_by", "").startswith("lexmp")}
+    alone = {(r["class"], r["seed"]) for r in rows if r.get("judged_by") == "lexmp-alone"}
     lines.append(
-        f"\nCases judged: {judged} ({settled} settled by the 50-digit optimum); "
-        f"reference not certified (not judged): {skipped}"
+        f"\nCases judged: {judged} ({len(by_mp)} settled by the 50-digit optimum, {len(alone)} "
+        f"of them judged by it alone: lexref did not certify); neither reference certified "
+        f"(not judged): {skipped}"
     )
     lines += _case_list(rows)
     return "\n".join(lines)

@@ -91,10 +91,29 @@ class _Structure:
         ]  # fmt: skip
         met = ineq & ~slack  # held or free: rows the answer meets
         self.met = (J[met], lo[met], up[met])
+        self._rows = (J, lo, up, norms)
+        self._met_index = np.flatnonzero(met)
+        self._bound = np.where(at_lo, lo, up)
+        self._held = at_lo | at_up
+        self._set_held()
+
+    def _set_held(self) -> None:
         # Held rows keep their own entries: the residual is that of the row as given (its unit
         # version, rounded, is another row; at σ = 1e-9 that moved a level by 1e-8).
-        held = at_lo | at_up
-        self.H, self.h, self.h_norm = J[held], np.where(at_lo, lo, up)[held], norms[held]
+        J, _, _, norms = self._rows
+        held = self._held
+        self.H, self.h, self.h_norm = J[held], self._bound[held], norms[held]
+
+    def hold(self, k: int, at_upper: bool) -> None:
+        """Hold met row ``k`` (index into ``met``) at its upper or lower bound."""
+        i = self._met_index[k]
+        _, lo, up, _ = self._rows
+        self._bound[i] = up[i] if at_upper else lo[i]
+        self._held[i] = True
+        self._set_held()
+
+    def is_held(self, k: int) -> bool:
+        return bool(self._held[self._met_index[k]])
 
 
 #: Refinement steps: the first brings the residuals to the accuracy of their exact
@@ -115,9 +134,49 @@ def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> n
     return x
 
 
+#: Rows a refinement step may add to the held set, one at a time, when its correction leaves a
+#: met row: the structure read off the answer at ``feasibility_tol`` misses a row that the
+#: exact optimum holds (``scaled`` 2026006923: a level-1 row 2.5e-6 inside its bound in the
+#: answer, on it in the 50-digit optimum; level 2 was 4.8e-9 high, so level 3 1.4e-8).
+MAX_ADDED_HOLDS = 4
+
+
 def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
-    """One step of lexicographic iterative refinement (module docstring); ``x`` if refused."""
+    """One step of lexicographic iterative refinement (module docstring); ``x`` if refused.
+
+    A correction that leaves a met row holds that row at the bound it crossed and is computed
+    again (an active-set step on the structure); a candidate reached that way is kept only if
+    no level is worse than at ``x`` (exact residuals, lexicographically)."""
     s = _Structure(levels, x, num)
+    for added in range(MAX_ADDED_HOLDS + 1):
+        delta = _correction(s, x, num)
+        if not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x):
+            # A correction within the last places of ẏ cannot improve it, only round it
+            # again: a row of norm 1e6 at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place,
+            # and such a correction put a met row on the wrong side of its bound (``scaled``
+            # 77000466).
+            return x
+        candidate = x + delta
+        crossed = _most_violated(s, x, candidate, num)
+        if crossed is None:
+            if not np.linalg.norm(delta) <= np.linalg.norm(x):
+                # A correction larger than the answer is not a refinement: the structure read
+                # off is not the answer's (a level's rows nearly inside the held rows' span, σ
+                # just above rank_tol, turned a residual of 1e-16 into a step of 6e4;
+                # near-singular 77000666).
+                return x
+            if added and not _no_level_worse(levels, x, candidate, num):
+                return x
+            return candidate
+        if s.is_held(crossed[0]):
+            return x  # a held row the correction does not meet: the structure is not the answer's
+        s.hold(*crossed)
+    return x
+
+
+def _correction(s: _Structure, x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+    """The step that solves the structure's lexicographic equality problem with exact
+    residuals (held rows, then each level's least-squares rows, then minimum norm)."""
     n = x.size
     H = s.H / s.h_norm[:, None]
     r_h = -exact_residuals(s.H, x, s.h) / s.h_norm if H.shape[0] else np.zeros(0)
@@ -139,18 +198,54 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
         Z = Z @ Vt[rank:].T
     if Z.shape[1]:  # the final stage: minimum norm along what no level fixes
         delta = delta - Z @ (Z.T @ (x + delta))
-    candidate = x + delta
-    if not np.linalg.norm(delta) <= np.linalg.norm(x):
-        # A correction larger than the answer is not a refinement: the structure read off is
-        # not the answer's (a level's rows nearly inside the held rows' span, σ just above
-        # rank_tol, turned a residual of 1e-16 into a step of 6e4; near-singular 77000666).
-        return x
-    if not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x):
-        # A correction within the last places of ẏ cannot improve it, only round it again: a
-        # row of norm 1e6 at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place, and such a
-        # correction put a met row on the wrong side of its bound (``scaled`` 77000466).
-        return x
-    return candidate if _meets_what_x_met(s, x, candidate, num) else x
+    return delta
+
+
+def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
+    """The met row (held or free) that the segment from ``x`` to the candidate leaves first,
+    beyond what ``x`` did and beyond ``feasibility_tol · ‖ẏ‖`` (unit rows, exact residuals),
+    as in an active set's ratio test: ``(index, at_upper)``, or None."""
+    tol = num.feasibility_tol * float(np.linalg.norm(candidate))
+    J, lo, up = s.met
+    if J.shape[0] == 0:
+        return None
+    zero = np.zeros(J.shape[0])
+    norms = row_norms(J)
+    y0 = exact_residuals(J, x, zero) / norms
+    y1 = exact_residuals(J, candidate, zero) / norms
+    before = np.abs(interval_residual(y0, lo / norms, up / norms))
+    after = interval_residual(y1, lo / norms, up / norms)
+    out = np.flatnonzero(np.abs(after) > np.maximum(before, tol))
+    if out.size == 0:
+        return None
+    above = after[out] > 0
+    bound = np.where(above, up[out] / norms[out], lo[out] / norms[out])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (bound - y0[out]) / (y1[out] - y0[out])
+    k = int(np.argmin(np.where(np.isfinite(t), t, np.inf)))
+    return int(out[k]), bool(above[k])
+
+
+def _norm(A: np.ndarray) -> float:
+    return float(np.linalg.norm(row_norms(A))) if A.size else 0.0
+
+
+def _no_level_worse(levels: list[StackedLevel], x, candidate, num: CascadeNumerics) -> bool:
+    """Is ``candidate`` lexicographically no worse than ``x`` (per-level ‖w_k‖², exact
+    residuals; a level better beyond round-off decides for it, one worse decides against)?"""
+    for level in levels:
+        zero = np.zeros(level.J.shape[0])
+        w_x = interval_residual(exact_residuals(level.J, x, zero), level.lower, level.upper)
+        w_c = interval_residual(exact_residuals(level.J, candidate, zero), level.lower, level.upper)
+        a, b = float(w_c @ w_c), float(w_x @ w_x)
+        # round-off: relative, and that of representing ẏ (a level at 0 reads 1e-31 or 1e-33)
+        resolution = x.size * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(x))
+        slack = num.lstsq_rcond * max(a, b) + resolution**2
+        if a > b + slack:
+            return False
+        if a < b - slack:
+            return True
+    return True
 
 
 def _held_step(H, r_h, n, num):
@@ -160,17 +255,3 @@ def _held_step(H, r_h, n, num):
     rank = numerical_rank(sv, num.rank_tol)
     step = Vt[:rank].T @ ((U[:, :rank].T @ r_h) / sv[:rank]) if rank else np.zeros(n)
     return step, Vt[rank:].T
-
-
-def _meets_what_x_met(s: _Structure, x, candidate, num: CascadeNumerics) -> bool:
-    """No inequality row that ``x`` meets (held or free) leaves its bounds at ``candidate`` by
-    more than it did at ``x`` or than ``feasibility_tol · ‖ẏ‖`` (unit rows, exact residuals)."""
-    tol = num.feasibility_tol * float(np.linalg.norm(candidate))
-    J, lo, up = s.met
-    if J.shape[0] == 0:
-        return True
-    zero = np.zeros(J.shape[0])
-    norms = row_norms(J)
-    before = np.abs(interval_residual(exact_residuals(J, x, zero), lo, up)) / norms
-    after = np.abs(interval_residual(exact_residuals(J, candidate, zero), lo, up)) / norms
-    return not bool(np.any(after > np.maximum(before, tol)))

@@ -218,5 +218,5 @@ def test_the_fuzz_benchmark_excuses_only_levels_double_precision_cannot_meet(
     row = {"outcome": "wrong", "first_wrong": 0, "judged_by": "lexref", "note": ""}
     fuzz._settle(F, [], [row], [got])
     assert row["outcome"] == outcome
-    assert row["judged_by"] == "lexmp"
+    assert row["judged_by"].startswith("lexmp")
     assert ("rounded optimum" in row["note"]) == (rounded[0] != 0.0 and outcome != "exact")

@@ -97,3 +97,27 @@ def test_refinement_puts_near_singular_levels_on_their_50_digit_optimum(seed, mo
     monkeypatch.setattr(hqp.cascade, "refine", lambda levels, x, num: x)
     unrefined = _solve("near-singular", seed)
     assert F.first_wrong_level(unrefined.residuals, exact.residuals) is not None
+
+
+@pytest.mark.parametrize(
+    "seed, level",
+    [(2026006923, 3), (77000718, 6)],  # 10 000-case run: every backend; and quadprog, numba
+)
+def test_refinement_holds_the_rows_its_correction_would_cross(seed, level, monkeypatch):
+    """The structure read off the answer misses a row the exact optimum holds (2026006923: a
+    level-1 row 2.5e-6 inside its bound in the answer, on it in 50 digits; level 2 came out
+    4.8e-9 high and level 3 1.4e-8). The correction then crosses that row; held there (the
+    first row the step meets, as an active set's ratio test), the refinement lands on the
+    certified 50-digit optimum on every level."""
+    lexmp = pytest.importorskip("lexmp")
+    bounds = _bounds("scaled", seed)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    sol = _solve("scaled", seed, "quadprog")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    # The criterion can fail: without the added holds the refinement is refused.
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
+    sol = _solve("scaled", seed, "quadprog")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level

@@ -47,6 +47,12 @@ def _exact_everywhere(backend: str) -> bool:
 
 def test_scaled_2026006932_meets_the_50_digit_optimum(monkeypatch):
     assert _exact_everywhere("quadprog")
-    # The criterion can fail: with the normwise scale the same cascade misses level 0.
+    # The refinement's added holds (hqp/refine.py) repair this case too; without them the
+    # row test alone must do it ...
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
+    assert _exact_everywhere("quadprog")
+    # ... and the criterion can fail: with the normwise scale the cascade misses level 0.
     monkeypatch.setattr(LsiProblem, "own_scale", LsiProblem.row_scale)
     assert not _exact_everywhere("quadprog")
