@@ -104,11 +104,12 @@ class _Structure:
         held = self._held
         self.H, self.h, self.h_norm = J[held], self._bound[held], norms[held]
 
-    def hold(self, k: int, at_upper: bool) -> None:
-        """Hold met row ``k`` (index into ``met``) at its upper or lower bound."""
+    def hold(self, k: int, at_upper: bool, inward: float = 0.0) -> None:
+        """Hold met row ``k`` (index into ``met``) at its upper or lower bound (moved ``inward``,
+        in the row's own units)."""
         i = self._met_index[k]
         _, lo, up, _ = self._rows
-        self._bound[i] = up[i] if at_upper else lo[i]
+        self._bound[i] = up[i] - inward if at_upper else lo[i] + inward
         self._held[i] = True
         self._set_held()
 
@@ -131,7 +132,42 @@ def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> n
         if refined is x:
             break
         x = refined
-    return x
+    return _onto_met_rows(levels, x, num)
+
+
+#: Units of a row's own rounding (``eps · |a|·|ẏ|``) by which :func:`_onto_met_rows` aims
+#: inside a bound, so that rounding ``ẏ`` to double keeps the row on the inside.
+INWARD_ROUNDINGS = 4.0
+
+
+def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+    """``x`` moved by a few units in its last places so that every met row it leaves by
+    round-off (exact residuals) is met exactly, or ``x`` if that does not succeed.
+
+    A row of norm 2.6e6 at ‖ẏ‖ = 2.3e4 moves by 6e-6 per unit in the last place of ``ẏ``;
+    left outside its bound by two of them, its level reads ‖w‖² = 5e-10 where the optimum is
+    0 (fuzz ``scaled`` 2026006824, 4242012739) — a correction below the resolution of ``ẏ``,
+    which the refinement does not apply. Here the rows held are aimed ``INWARD_ROUNDINGS``
+    roundings inside their bound; the result is kept only if no met row is farther out than
+    before, one is nearer, and no level is worse (exact residuals)."""
+    if not levels or x.size == 0 or not np.all(np.isfinite(x)):
+        return x
+    s = _Structure(levels, x, num)
+    J, lo, up = s.met
+    if J.shape[0] == 0:
+        return x
+    zero = np.zeros(J.shape[0])
+    out = interval_residual(exact_residuals(J, x, zero), lo, up)
+    if not np.any(out != 0):
+        return x
+    margin = INWARD_ROUNDINGS * np.finfo(float).eps * (np.abs(J) @ np.abs(x))
+    for k in np.flatnonzero(out != 0):
+        s.hold(int(k), bool(out[k] > 0), float(margin[k]))
+    candidate = x + _correction(s, x, num)
+    after = interval_residual(exact_residuals(J, candidate, zero), lo, up)
+    if np.any(np.abs(after) > np.abs(out)) or not np.abs(after).sum() < np.abs(out).sum():
+        return x
+    return candidate if _no_level_worse(levels, x, candidate, num) else x
 
 
 #: Rows a refinement step may add to the held set, one at a time, when its correction leaves a

@@ -121,3 +121,24 @@ def test_refinement_holds_the_rows_its_correction_would_cross(seed, level, monke
     monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
     sol = _solve("scaled", seed, "quadprog")
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
+
+
+@pytest.mark.parametrize(
+    "seed, backend", [(2026006824, "quadprog"), (2026006824, "proxqp"), (4242012739, "daqp")]
+)
+def test_met_rows_left_outside_by_round_off_are_met_exactly(seed, backend, monkeypatch):
+    """A row of norm 2.6e6 at ‖ẏ‖ = 2.3e4 moves by 6e-6 per unit in the last place of ẏ: left
+    outside its bound by two of them, level 0 read ‖w‖² = 5e-10 for an optimum of 0. Aimed a
+    few roundings inside the bound, the rounded answer meets it (the level is exact)."""
+    lexmp = pytest.importorskip("lexmp")
+    bounds = _bounds("scaled", seed)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    sol = _solve("scaled", seed, backend)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    # The criterion can fail: without that last step level 0 is missed.
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    sol = _solve("scaled", seed, backend)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 0
