@@ -48,30 +48,12 @@ def _solve_all(levels):
         return {b: hqp.CascadeQP(b).solve(tasks) for b in BACKENDS}
 
 
-#: Classes where the fuzz benchmark still measures rare wrong levels (docs/numerics.md, §6:
-#: a few cases in 1000 of these classes after the fixes of that page — rows weighted 1e-6
-#: next to 1e6 whose level optimum double precision barely places, and a certificate tolerance
-#: of a higher level that moves a lower one by 1e-8).
-#: Disagreements with the double-precision reference are settled in 50 digits first
-#: (:func:`_settled_in_50_digits`). Their examples run and are reported (all pass on the fixed
-#: seeds), but a failure on fresh seeds does not fail CI.
-KNOWN_RARE_FAILURES = {"scaled", "near-singular"}
-
-
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(
-            n,
-            marks=pytest.mark.xfail(
-                strict=False, reason="rare conditioning-limited levels, docs/numerics.md §6"
-            ),
-        )
-        if n in KNOWN_RARE_FAILURES
-        else n
-        for n in F.CLASSES
-    ],
-)
+#: Every class is a strict test (2026-12-22): ``scaled`` and ``near-singular`` were
+#: ``xfail(strict=False)`` and pass on the fixed seeds and on ``HQP_FUZZ_SEED`` 101, 202, 303,
+#: 404. The fuzz benchmark still measures rare wrong levels there (docs/numerics.md §6, "What
+#: is left"): a fresh seed may find one, and should. Disagreements with the double-precision
+#: reference are settled in 50 digits first (:func:`_settled_in_50_digits`).
+@pytest.mark.parametrize("name", list(F.CLASSES))
 @settings(SETTINGS, max_examples=12)
 @given(seed=seeds)
 def test_every_backend_meets_the_reference_on_every_level(name, seed):
@@ -79,28 +61,34 @@ def test_every_backend_meets_the_reference_on_every_level(name, seed):
     bounds = F.to_bounds(levels, F.n_vars(levels))
     ref = lexref.solve(bounds)
     assume(ref.certified)
-    for backend, sol in _solve_all(levels).items():
-        k = F.first_wrong_level(sol.residuals, ref.residuals)
+    solutions = _solve_all(levels)
+    for backend, sol in solutions.items():
+        got = sol.residuals
+        k = F.first_wrong_level(got, ref.residuals)
         if k is not None:
-            ref = _settled_in_50_digits(bounds, ref)
-            k = F.first_wrong_level(sol.residuals, ref.residuals)
+            ref, got = _settled_in_50_digits(bounds, ref, sol, solutions)
+            k = F.first_wrong_level(got, ref.residuals)
         assert k is None, (
-            f"{name}/{seed} on {backend}: level {k} ‖w‖² = {sol.residuals[k]!r}, "
+            f"{name}/{seed} on {backend}: level {k} ‖w‖² = {got[k]!r}, "
             f"reference {ref.residuals[k]!r} (status {sol.status}, fallbacks {sol.fallbacks})"
         )
 
 
-def _settled_in_50_digits(bounds, ref):
-    """Where hqp and the double-precision reference disagree, the 50-digit check settles it
-    (tests/lexmp.py: the reference's structure solved and KKT-certified in 50 digits; on
+def _settled_in_50_digits(bounds, ref, sol, solutions):
+    """Where hqp and the double-precision reference disagree, the 50-digit solve settles it
+    (tests/lexmp.py: an independent lexicographic solve, KKT-certified in 50 digits; on
     near-singular stacks the reference itself is 1e-8 … 6e-8 off the exact optimum,
-    docs/numerics.md §6). Without mpmath, or if it does not certify, the reference stands."""
+    docs/numerics.md §6), and the answer is evaluated exactly (its ``residuals`` are double:
+    a row of norm 1.6e6 at ‖ẏ‖ = 2.8e5 read 1.4e-9 for 5.6e-11). Without mpmath, or if it
+    does not certify, the reference stands. Returns ``(reference, the answer's ‖w_k‖²)``."""
     try:
         import lexmp
     except ImportError:
-        return ref
-    exact = lexmp.solve(bounds)
-    return exact if exact.certified else ref
+        return ref, sol.residuals
+    exact = lexmp.solve(bounds, [s.x for s in solutions.values()])
+    if not exact.certified:
+        return ref, sol.residuals
+    return exact, lexmp.exact_residuals(bounds, sol.x)
 
 
 @settings(SETTINGS, max_examples=15)
