@@ -186,13 +186,15 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
     s = _Structure(levels, x, num)
     for added in range(MAX_ADDED_HOLDS + 1):
         delta = _correction(s, x, num)
-        if not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x):
-            # A correction within the last places of ẏ cannot improve it, only round it
-            # again: a row of norm 1e6 at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place,
-            # and such a correction put a met row on the wrong side of its bound (``scaled``
-            # 77000466).
-            return x
         candidate = x + delta
+        if not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x):
+            # A correction within the last places of ẏ only rounds it again: a row of norm 1e6
+            # at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place, and such a correction
+            # put a met row on the wrong side of its bound (``scaled`` 77000466). It is kept
+            # only where it makes a level better (exact residuals) before any is worse: rows
+            # of norm 1.9e6 at ‖ẏ‖ = 1.6e5 left 5 units off read ‖w‖² = 1.2e-9 for an optimum
+            # of 0 (``scaled`` 2026006082).
+            return candidate if _lex_compare(levels, candidate, x) < 0 else x
         crossed = _most_violated(s, x, candidate, num)
         if crossed is None:
             if not np.linalg.norm(delta) <= np.linalg.norm(x):
@@ -260,6 +262,22 @@ def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
         t = (bound - y0[out]) / (y1[out] - y0[out])
     k = int(np.argmin(np.where(np.isfinite(t), t, np.inf)))
     return int(out[k]), bool(above[k])
+
+
+def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
+    """−1 if ``a`` is lexicographically better than ``b`` (per-level ‖w_k‖², exact residuals),
+    +1 if worse, 0 if no level differs by more than 1e-2 of one unit in the last place of the
+    level's rows (``(1e-2 · eps · ‖J_k‖ · ‖ẏ‖)²``): below that a difference is the rounding of
+    ``ẏ`` itself, and must not decide before a real difference at a lower level."""
+    for level in levels:
+        zero = np.zeros(level.J.shape[0])
+        w_a = interval_residual(exact_residuals(level.J, a, zero), level.lower, level.upper)
+        w_b = interval_residual(exact_residuals(level.J, b, zero), level.lower, level.upper)
+        fa, fb = float(w_a @ w_a), float(w_b @ w_b)
+        ulp = 1e-2 * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(b))
+        if abs(fa - fb) > ulp * ulp:
+            return -1 if fa < fb else 1
+    return 0
 
 
 def _norm(A: np.ndarray) -> float:

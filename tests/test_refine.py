@@ -136,9 +136,34 @@ def test_met_rows_left_outside_by_round_off_are_met_exactly(seed, backend, monke
     assert exact.certified
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
-    # The criterion can fail: without that last step level 0 is missed.
+    # The criterion can fail: without that last step (and without the sub-resolution
+    # corrections, which reach some of these rows too) level 0 is missed.
     import hqp.refine
 
     monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 0
+
+
+@pytest.mark.parametrize("seed, level", [(2026006082, 2), (2026006447, 0), (2026006602, 0)])
+def test_corrections_within_the_last_places_are_kept_where_they_make_a_level_better(
+    seed, level, monkeypatch
+):
+    """Rows of norm 4e5 … 2e6 at ‖ẏ‖ = 1e5 … 6e5 whose level optimum is 0, left a few units in
+    the last place of ẏ off (‖w‖² 4e-10 … 1.2e-9, every backend; the 50-digit optimum rounded
+    to double meets them): the refinement's correction is below the resolution of ẏ, and is
+    kept where, evaluated exactly, it makes a level better before any is worse. Cases the
+    reference does not certify: judged by the 50-digit solve alone."""
+    lexmp = pytest.importorskip("lexmp")
+    bounds = _bounds("scaled", seed)
+    sol = _solve("scaled", seed)
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
+    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    sol = _solve("scaled", seed)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
