@@ -10,12 +10,14 @@ unique, so that set is exact and independent of the point chosen: rows left with
 *pinned* (``r·x`` fixed at its optimal value), rows met with zero slack become interval
 *locks* ``l ≤ r·x ≤ u``. The level is then solved by a primal-dual active-set iteration in
 50-digit arithmetic: a guess of its structure (which locks are held at which bound, which rows
-lie below / inside / above their bounds) gives an equality-constrained least squares, solved
-by Householder QR with column pivoting; locks the answer violates are added, rows on the wrong
-side re-classified, held locks whose multiplier has the wrong sign dropped, until the answer is
-**certified** by the KKT conditions of the true (piecewise) problem, in 50 digits: every lock
-met, ``∇f_k = Cᵀλ`` with sign-correct multipliers of the held locks. Convexity makes that a
-global optimum, however the structure was found. Guesses come from the double-precision
+lie below / inside / above / on their bounds) gives an equality-constrained least squares,
+solved by Householder QR with column pivoting; the lock the answer violates most is added, rows
+on the wrong side re-classified, held rows whose multiplier has the wrong sign released, until
+the answer is **certified** by the KKT conditions of the true (piecewise) problem: every lock
+met, ``∇f_k = Hᵀλ`` in the free space with sign-correct multipliers of the held rows (cycling
+or the iteration budget: not certified). Convexity makes that a global optimum, however the
+structure was found. Ranks and activities follow the definition (docs/numerics.md §4: the
+constants ``SEMANTIC_*`` below), the arithmetic is 50 digits. Guesses come from the double-precision
 reference :mod:`lexref` (its point after each level) and, optionally, from any other double
 points given (a candidate answer only suggests a structure; the certificate is this module's).
 A level whose optimum is 0 needs no multiplier test (nothing is below 0).
