@@ -33,6 +33,7 @@ import numpy as np
 
 from . import hierarchy
 from .hierarchy import Level
+from .numerics import ROUNDING_HANDOVER
 from .solution import Solution
 from .tasks import Equality, Task
 
@@ -126,6 +127,9 @@ def structure_key(levels) -> tuple | None:
         return None
 
 
+EPS = float(np.finfo(float).eps)
+
+
 class KernelCascade:
     """Compiled cascade with warm start and reference fallback, for one :class:`CascadeQP`."""
 
@@ -175,6 +179,10 @@ class KernelCascade:
             return self._fallback(levels, reason, start)
         if code != self._kernel.OK:
             return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
+        rounding = float((np.abs(J) @ np.abs(x)).max(initial=0.0)) * EPS  # docs/numerics.md §5a
+        if rounding > ROUNDING_HANDOVER:
+            why = f"numba kernel answer at the resolution of ẏ (rounding {rounding:.1e})"
+            return self._fallback(levels, (int(st.status.size), why), start)
         counts = self.counts
         counts["kernel"] += 1
         counts["warm"] += warm

@@ -1,0 +1,53 @@
+"""The kernel hands answers at the resolution of ẏ to the numpy cascade (docs/numerics.md §5a).
+
+The compiled kernel has no refinement with exact residuals. Where rounding ``ẏ`` alone moves a
+row's value by more than ``hqp.numerics.ROUNDING_HANDOVER`` (a row of norm 1e6 at ‖ẏ‖ = 8e5),
+its answer is handed to the numpy path, which refines it, and the hand-over is a counted
+fallback. Fuzz case ``scaled`` 4242012733 (seed 4242 of the fuzz benchmark): the kernel's own
+answer has level 1 at 8.5e-10 for an optimum of 0.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import fuzz_cases as F
+import numpy as np
+import pytest
+
+import hqp
+import hqp.warm
+
+lexmp = pytest.importorskip("lexmp")
+pytest.importorskip("numba")
+
+
+def _solve(seed):
+    levels = F.case("scaled", seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
+
+
+def test_an_answer_at_the_resolution_of_the_solution_is_refined_by_the_numpy_path(monkeypatch):
+    levels = F.case("scaled", 4242012733)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    sol = _solve(4242012733)
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    assert sol.extras["kernel"] == "fallback"
+    assert "resolution" in sol.fallbacks[len(levels)]
+    # The criterion can fail: the kernel's own answer misses level 1.
+    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", np.inf)
+    own = _solve(4242012733)
+    assert own.extras["kernel"] == "numba"
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, own.x), exact.residuals) == 1
+
+
+def test_rows_of_ordinary_size_stay_on_the_kernel():
+    rng = np.random.default_rng(5)
+    J = rng.standard_normal((3, 4))
+    tasks = [[hqp.Equality(J[:2], np.ones(2))], [hqp.Inequality(J[2:], -np.ones(1), np.ones(1))]]
+    sol = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
+    assert sol.extras["kernel"] == "numba"
