@@ -222,3 +222,16 @@ def back_substitution(R, c, k):  # pragma: no cover - compiled
 
 # numba does not see changes in the other kernel files: hqp/_jit_cache.py
 _jit_cache.guard(pivoted_qr)
+
+
+@njit(cache=True)
+def row_rounding(J, x):  # pragma: no cover - compiled
+    """``max_i eps · |J_i|·|x|``: how far rounding ``x`` to double can move a row's value (the
+    kernel's hand-over test, docs/numerics.md §5a; a loop, no temporary arrays)."""
+    worst = 0.0
+    for i in range(J.shape[0]):
+        s = 0.0
+        for j in range(J.shape[1]):
+            s += abs(J[i, j]) * abs(x[j])
+        worst = max(worst, s)
+    return worst * 2.220446049250313e-16

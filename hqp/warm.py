@@ -127,16 +127,15 @@ def structure_key(levels) -> tuple | None:
         return None
 
 
-EPS = float(np.finfo(float).eps)
-
-
 class KernelCascade:
     """Compiled cascade with warm start and reference fallback, for one :class:`CascadeQP`."""
 
     def __init__(self, solver: CascadeQP, warm_start: bool = True):
         from . import _kernel  # numba compiles (or loads its on-disk cache) here, not at import
+        from ._linalg import row_rounding
 
         self._kernel = _kernel
+        self._row_rounding = row_rounding
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
@@ -179,7 +178,7 @@ class KernelCascade:
             return self._fallback(levels, reason, start)
         if code != self._kernel.OK:
             return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
-        rounding = float((np.abs(J) @ np.abs(x)).max(initial=0.0)) * EPS  # docs/numerics.md §5a
+        rounding = self._row_rounding(J, x)  # docs/numerics.md §5a
         if rounding > ROUNDING_HANDOVER:
             why = f"numba kernel answer at the resolution of ẏ (rounding {rounding:.1e})"
             return self._fallback(levels, (int(st.status.size), why), start)
