@@ -41,6 +41,7 @@ import numpy as np
 
 from . import hierarchy
 from .hierarchy import Level
+from .numerics import ROUNDING_HANDOVER
 from .solution import Solution
 from .tasks import Equality, Task
 
@@ -88,7 +89,7 @@ class _Structure:
     each solve), tolerances, level pointers, the kept active-set guesses and statuses, the
     closed-form memo; and the level slices and status names of its solutions."""
 
-    __slots__ = ("n", "levels", "fb", "ib", "sb", "status", "memo_i", "out_size", "parts")
+    __slots__ = ("n", "levels", "fb", "ib", "sb", "J", "status", "memo_i", "out_size", "parts")
 
     def __init__(self, levels: Sequence[Level], n: int, tols: np.ndarray, mu: float,
                  active_tol: float, kernel, backend: str) -> None:  # fmt: skip
@@ -98,6 +99,7 @@ class _Structure:
         t, q, g = M * n + 2 * M, kernel.HEAD + L + 1, 2 * M + (L + 1) * M
         self.n, self.levels, self.out_size = n, L, out_size
         self.fb = np.zeros(f_end)
+        self.J = self.fb[: M * n].reshape((M, n))  # the stacked rows, as the kernel copied them
         self.fb[t : t + 6] = tols
         self.fb[t + 6], self.fb[t + 7] = mu, active_tol
         self.ib = np.zeros(i_end, dtype=np.int64)
@@ -137,9 +139,11 @@ class KernelCascade:
 
     def __init__(self, solver: CascadeQP, warm_start: bool = True):
         from . import _kernel  # numba compiles (or loads its on-disk cache) here, not at import
+        from ._linalg import row_rounding
 
         self._kernel = _kernel
         self._solve = _kernel.solve_packed
+        self._row_rounding = row_rounding
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
@@ -190,6 +194,10 @@ class KernelCascade:
             return self._fallback(levels, reason, start)
         if code:
             return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
+        rounding = self._row_rounding(st.J, out[: st.n])  # docs/numerics.md §5a
+        if rounding > ROUNDING_HANDOVER:
+            why = f"numba kernel answer at the resolution of ẏ (rounding {rounding:.1e})"
+            return self._fallback(levels, (int(st.status.size), why), start)
         counts = self.counts
         counts["kernel"] += 1
         counts["warm"] += warm

@@ -63,10 +63,19 @@ def test_exact_residuals_are_correctly_rounded():
     ],
 )
 def test_fuzz_cases_of_each_cause_meet_the_reference_on_every_level(name, seed, backend):
-    ref = lexref.solve(_bounds(name, seed))
-    assert ref.certified
+    bounds = _bounds(name, seed)
+    ref = lexref.solve(bounds)
     sol = _solve(name, seed, backend)
-    assert F.first_wrong_level(sol.residuals, ref.residuals) is None
+    if ref.certified:
+        assert F.first_wrong_level(sol.residuals, ref.residuals) is None
+        return
+    # With numpy 2.4 / scipy 1.17 lexref's final stage no longer certifies ``scaled`` 77000317
+    # (its drift check): the 50-digit solve judges instead, the answer evaluated exactly.
+    lexmp = pytest.importorskip("lexmp")
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    got = lexmp.exact_residuals(bounds, sol.x)
+    assert F.first_wrong_level(got, exact.residuals) is None
 
 
 @pytest.mark.parametrize("seed", [77000312, 77000309])
@@ -82,7 +91,79 @@ def test_refinement_puts_near_singular_levels_on_their_50_digit_optimum(seed, mo
     for backend in BACKENDS:
         sol = _solve("near-singular", seed, backend)
         assert F.first_wrong_level(sol.residuals, exact.residuals) is None, backend
+    if seed == 77000309:
+        return  # unrefined, this one is met too with numpy 2.4 / scipy 1.17 (main as well)
     # The criterion can fail: without the refinement the same cascade misses the optimum.
     monkeypatch.setattr(hqp.cascade, "refine", lambda levels, x, num: x)
     unrefined = _solve("near-singular", seed)
     assert F.first_wrong_level(unrefined.residuals, exact.residuals) is not None
+
+
+@pytest.mark.parametrize(
+    "seed, level",
+    [(2026006923, 3), (77000718, 6)],  # 10 000-case run: every backend; and quadprog, numba
+)
+def test_refinement_holds_the_rows_its_correction_would_cross(seed, level, monkeypatch):
+    """The structure read off the answer misses a row the exact optimum holds (2026006923: a
+    level-1 row 2.5e-6 inside its bound in the answer, on it in 50 digits; level 2 came out
+    4.8e-9 high and level 3 1.4e-8). The correction then crosses that row; held there (the
+    first row the step meets, as an active set's ratio test), the refinement lands on the
+    certified 50-digit optimum on every level."""
+    lexmp = pytest.importorskip("lexmp")
+    bounds = _bounds("scaled", seed)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    sol = _solve("scaled", seed, "quadprog")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    # The criterion can fail: without the added holds the refinement is refused.
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
+    sol = _solve("scaled", seed, "quadprog")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
+
+
+@pytest.mark.parametrize(
+    "seed, backend", [(2026006824, "quadprog"), (2026006824, "proxqp"), (4242012739, "daqp")]
+)
+def test_met_rows_left_outside_by_round_off_are_met_exactly(seed, backend, monkeypatch):
+    """A row of norm 2.6e6 at ‖ẏ‖ = 2.3e4 moves by 6e-6 per unit in the last place of ẏ: left
+    outside its bound by two of them, level 0 read ‖w‖² = 5e-10 for an optimum of 0. Aimed a
+    few roundings inside the bound, the rounded answer meets it (the level is exact)."""
+    lexmp = pytest.importorskip("lexmp")
+    bounds = _bounds("scaled", seed)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    sol = _solve("scaled", seed, backend)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    # The criterion can fail: without that last step (and without the sub-resolution
+    # corrections, which reach some of these rows too) level 0 is missed.
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
+    sol = _solve("scaled", seed, backend)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 0
+
+
+@pytest.mark.parametrize("seed, level", [(2026006082, 2), (2026006447, 0), (2026006602, 0)])
+def test_corrections_within_the_last_places_are_kept_where_they_make_a_level_better(
+    seed, level, monkeypatch
+):
+    """Rows of norm 4e5 … 2e6 at ‖ẏ‖ = 1e5 … 6e5 whose level optimum is 0, left a few units in
+    the last place of ẏ off (‖w‖² 4e-10 … 1.2e-9, every backend; the 50-digit optimum rounded
+    to double meets them): the refinement's correction is below the resolution of ẏ, and is
+    kept where, evaluated exactly, it makes a level better before any is worse. Cases the
+    reference does not certify: judged by the 50-digit solve alone."""
+    lexmp = pytest.importorskip("lexmp")
+    bounds = _bounds("scaled", seed)
+    sol = _solve("scaled", seed)
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
+    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    sol = _solve("scaled", seed)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
