@@ -118,7 +118,7 @@ class CascadeQP:
         self.proximal_refinements = refinements
         self.damping = _nonnegative("damping", damping)
         if settings:
-            _probe_settings(self.backend, self.settings)
+            _probe_settings(self.backend, self.settings, sorted(settings))
         # kernel="numba": the compiled fast path, this reference as its fallback (hqp/warm.py)
         self._fast = None if kernel == "numpy" else _fast_path(self, kernel, warm_start)
 
@@ -219,8 +219,9 @@ def _nonnegative(name: str, value) -> float:
     return float(value)
 
 
-def _probe_settings(backend: str, settings: dict) -> None:
-    """Solve a one-variable QP with ``settings``: unknown or ill-typed keys fail here."""
+def _probe_settings(backend: str, settings: dict, given: list[str]) -> None:
+    """Solve a one-variable QP with ``settings`` (hqp's defaults for the backend and the
+    caller's ``given`` keys): unknown or ill-typed keys fail here, naming the caller's keys."""
     one = np.ones((1, 1))
     try:
         solve_dense_qp(one, np.zeros(1), one, -one[0], one[0], backend, settings, 0)
@@ -228,5 +229,6 @@ def _probe_settings(backend: str, settings: dict) -> None:
         if exc.__cause__ is None:  # the backend ran and merely stopped short: settings are valid
             return
         raise ConfigurationError(
-            f"backend {backend!r} rejects the settings {sorted(settings)}: {exc.__cause__ or exc}"
+            f"backend {backend!r} rejects the settings {given} (passed with hqp's defaults for "
+            f"it): {exc.__cause__ or exc}"
         ) from exc

@@ -277,6 +277,14 @@ def test_bad_solver_parameters_raise_at_construction(kwargs):
         hqp.CascadeQP(backend, **kwargs)
 
 
+def test_an_unknown_backend_setting_is_named_alone_in_the_error():
+    backend = "osqp" if "osqp" in hqp.available_backends() else "quadprog"
+    with pytest.raises(hqp.ConfigurationError) as exc:
+        hqp.CascadeQP(backend, settings={"no_such_setting": 1})
+    assert "['no_such_setting']" in str(exc.value)
+    assert "max_iter" not in str(exc.value).split(":")[0]  # hqp's defaults are not blamed
+
+
 @pytest.mark.parametrize("field", ["rank_tol", "active_tol", "feasibility_tol"])
 @pytest.mark.parametrize("value", [0.0, -1e-9, float("inf"), "1e-9"])
 def test_bad_numerics_raise_a_configuration_error(field, value):
