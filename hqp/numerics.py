@@ -89,3 +89,15 @@ DEFAULT_NUMERICS = CascadeNumerics()
 #: refinement; a row of norm 1e6 at ‖ẏ‖ = 8e5 (``eps · |J_i|·|ẏ|`` = 1.8e-4) came out with a
 #: level at 8.5e-10 for an optimum of 0 (fuzz ``scaled`` 4242012733). Missions' rows are 1e-14.
 ROUNDING_HANDOVER = 1e-6
+
+#: Units of a row's own rounding (``eps · |a|·|ẏ|``) by which the refinement
+#: (:func:`hqp.refine._onto_met_rows`) aims inside a bound, so that rounding ``ẏ`` to double
+#: keeps the row on the inside.
+INWARD_ROUNDINGS = 4.0
+
+#: Rows a refinement step (:mod:`hqp.refine`) may add to the held set, one at a time, when its
+#: correction leaves a met row: the structure read off the answer at ``feasibility_tol`` misses
+#: a row that the exact optimum holds (``scaled`` 2026006923: a level-1 row 2.5e-6 inside its
+#: bound in the answer, on it in the 50-digit optimum; level 2 was 4.8e-9 high, so level 3
+#: 1.4e-8).
+MAX_ADDED_HOLDS = 4

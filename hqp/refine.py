@@ -27,7 +27,7 @@ import numpy as np
 
 from .active_set import graded_lstsq, row_norms
 from .hierarchy import StackedLevel
-from .numerics import CascadeNumerics, numerical_rank
+from .numerics import INWARD_ROUNDINGS, MAX_ADDED_HOLDS, CascadeNumerics, numerical_rank
 from .tasks import interval_residual
 
 _SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting of a double into two 26-bit halves
@@ -135,11 +135,6 @@ def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> n
     return _onto_met_rows(levels, x, num)
 
 
-#: Units of a row's own rounding (``eps · |a|·|ẏ|``) by which :func:`_onto_met_rows` aims
-#: inside a bound, so that rounding ``ẏ`` to double keeps the row on the inside.
-INWARD_ROUNDINGS = 4.0
-
-
 def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
     """``x`` moved by a few units in its last places so that every met row it leaves by
     round-off (exact residuals) is met exactly, or ``x`` if that does not succeed.
@@ -168,13 +163,6 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
     if np.any(np.abs(after) > np.abs(out)) or not np.abs(after).sum() < np.abs(out).sum():
         return x
     return candidate if _no_level_worse(levels, x, candidate, num) else x
-
-
-#: Rows a refinement step may add to the held set, one at a time, when its correction leaves a
-#: met row: the structure read off the answer at ``feasibility_tol`` misses a row that the
-#: exact optimum holds (``scaled`` 2026006923: a level-1 row 2.5e-6 inside its bound in the
-#: answer, on it in the 50-digit optimum; level 2 was 4.8e-9 high, so level 3 1.4e-8).
-MAX_ADDED_HOLDS = 4
 
 
 def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
