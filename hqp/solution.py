@@ -81,7 +81,7 @@ class Solution:
             "level_times": [],
             "active_sets": [],
             "extras": extras,
-            "_stacked_slacks": (w, slices),
+            "_lazy": ("kernel", (w, slices)),
         }
         return sol
 
@@ -103,7 +103,7 @@ class Solution:
             "qp_calls": 0,
             "fallbacks": {},
             "active_sets": [],
-            "_out": (out, parts, warm),
+            "_lazy": ("cascade", (out, parts, warm)),
         }
         return sol
 
@@ -116,27 +116,30 @@ class _KernelSolution(Solution):
         # called only for attributes the instance does not hold: the lazy fields before their
         # first read (any other name raises as usual)
         d = self.__dict__
-        if name == "slacks" and "_stacked_slacks" in d:
-            w, slices = d["_stacked_slacks"]
-            d["slacks"] = [w[s] for s in slices]
-            return d["slacks"]
-        if name in _LAZY and "_out" in d:
-            d[name] = _LAZY[name](*d["_out"])
-            return d[name]
-        raise AttributeError(name)
+        kind, args = d.get("_lazy", ("", ()))
+        field = _LAZY[kind].get(name) if kind else None
+        if field is None:
+            raise AttributeError(name)
+        d[name] = value = field(*args)
+        return value
 
 
 def _dropped(out: np.ndarray, parts: tuple, warm: bool) -> dict[int, int]:
     return {k: int(c) for k, c in enumerate(out[parts[4]].tolist()) if c}
 
 
-#: The fields of a :meth:`Solution.cascade_answer` read from its output buffer.
-_LAZY = {
-    "slacks": lambda out, parts, warm: [out[s] for s in parts[1]],
-    "level_times": lambda out, parts, warm: _level_times(out[parts[2]]),
-    "status": lambda out, parts, warm: [parts[5][int(c)] for c in out[parts[3]].tolist()],
-    "dropped": _dropped,
-    "extras": lambda out, parts, warm: {"kernel": "numba", "warm": warm},
+#: The fields computed on first read, by answer kind and name, from the arguments the answer
+#: keeps (by name, so that a solution pickles): a :meth:`Solution.kernel_answer` keeps the stacked
+#: slacks and the level slices; a :meth:`Solution.cascade_answer` its output buffer.
+_LAZY: dict[str, dict] = {
+    "kernel": {"slacks": lambda w, slices: [w[s] for s in slices]},
+    "cascade": {
+        "slacks": lambda out, parts, warm: [out[s] for s in parts[1]],
+        "level_times": lambda out, parts, warm: _level_times(out[parts[2]]),
+        "status": lambda out, parts, warm: [parts[5][int(c)] for c in out[parts[3]].tolist()],
+        "dropped": _dropped,
+        "extras": lambda out, parts, warm: {"kernel": "numba", "warm": warm},
+    },
 }
 
 

@@ -9,7 +9,9 @@ The tasks run once per control step, so the helpers here avoid numpy calls on si
 
 from __future__ import annotations
 
+import importlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +55,21 @@ def banded_bound(reference: float, activation: float, relax: float, side: str) -
         return None
     slack = relax * (1.0 - activation) / activation
     return reference - slack if side == "lower" else reference + slack
+
+
+#: The compiled row functions the tasks have loaded, by ``module.function``.
+_COMPILED: dict[str, Callable] = {}
+
+
+def compiled(path: str) -> Callable:
+    """The numba function ``path`` (``"module.function"`` of this package, e.g.
+    ``"pose_compiled.tool_rows"``), imported on its first use: numba compiles or loads its
+    on-disk cache then, on the first step, not when the task catalogue is imported."""
+    fn = _COMPILED.get(path)
+    if fn is None:
+        module, name = path.rsplit(".", 1)
+        fn = _COMPILED[path] = getattr(importlib.import_module(f".{module}", __package__), name)
+    return fn
 
 
 def inc01(xmin: float, xmax: float, x: float) -> float:

@@ -8,7 +8,6 @@ angles in rad.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 from hqp.robots.transforms import homogeneous, rot
@@ -16,7 +15,15 @@ from hqp.robots.transforms import homogeneous, rot
 import hqp
 from hqp.rotations import VERSOR_LEMMA_SIN_EPS
 
-from .task_base import BAND_EPS, UVMSTask, banded_bound, dec01, saturated, versor_lemma_floats
+from .task_base import (
+    BAND_EPS,
+    UVMSTask,
+    banded_bound,
+    compiled,
+    dec01,
+    saturated,
+    versor_lemma_floats,
+)
 
 
 class Manipulability(UVMSTask):
@@ -64,13 +71,9 @@ class ToolPosition(UVMSTask):
 
     def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
-        if not _TOOL_ROWS:  # numba compiles (or loads its cache) on the first step
-            from .pose_compiled import tool_rows
-
-            _TOOL_ROWS.append(tool_rows)
         xdot = np.empty(6)
         # vRg, the versor lemma, lin and the saturations in one call (scenarios/pose_compiled)
-        error, ok = _TOOL_ROWS[0](
+        error, ok = compiled("pose_compiled.tool_rows")(
             kin.wRv, kin.vTt, kin.eta, self._goal, self.gain, self.saturation,
             VERSOR_LEMMA_SIN_EPS, xdot,
         )  # fmt: skip
@@ -94,10 +97,6 @@ class ToolPosition(UVMSTask):
         return np.array(xdot), error
 
 
-#: :func:`.pose_compiled.tool_rows`, imported on first use.
-_TOOL_ROWS: list[Callable] = []
-
-
 class JointLimits(UVMSTask):
     """Joint limits: J = [I, 0]. iCAT: ẋ = gain(mid − q), A = A_lo + A_hi with A_lo =
     Dec(jlmin, jlmin + δ), A_hi = Inc(jlmax − δ, jlmax), per joint. QP, per joint:
@@ -118,13 +117,9 @@ class JointLimits(UVMSTask):
         return cached[1]
 
     def evaluate(self, ctx, phase=1.0):
-        if not _COMPILED:  # numba compiles (or loads its cache) on the first step, not at import
-            from .tasks_compiled import joint_limit_rows
-
-            _COMPILED.append(joint_limit_rows)
         rows = np.empty((4, self.n_arm))  # lower, upper, ẋ, activation
         # per joint: the bells, banded_bound on each side, clip(A·a_p) (scenarios/tasks_compiled)
-        margin = _COMPILED[0](
+        margin = compiled("tasks_compiled.joint_limit_rows")(
             ctx.kin.q, self._limits(ctx.model), self.gain, self.gain * self.delta, float(phase),
             BAND_EPS, rows,
         )  # fmt: skip
@@ -138,11 +133,6 @@ class JointLimits(UVMSTask):
             icat=self.icat,
         )
         return task, margin
-
-
-#: :func:`.tasks_compiled.joint_limit_rows`, imported on first use (numba is not imported with
-#: the task catalogue).
-_COMPILED: list[Callable] = []
 
 
 class PreferredArmShape(UVMSTask):

@@ -7,7 +7,6 @@ angles in rad. Single numbers are computed with ``math`` (see :mod:`.task_base`)
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 from hqp.robots.transforms import homogeneous, rot
@@ -19,6 +18,7 @@ from .task_base import (
     DIRECTION_EPS,
     UVMSTask,
     banded_bound,
+    compiled,
     dec01,
     inc01,
     saturated,
@@ -100,15 +100,11 @@ class VehiclePosition(UVMSTask):
 
     def evaluate(self, ctx, phase=1.0):
         kin = ctx.kin
-        if not _VEHICLE_ROWS:  # numba compiles (or loads its cache) on the first step
-            from .pose_compiled import vehicle_rows
-
-            _VEHICLE_ROWS.append(vehicle_rows)
         m = 6 if self._linear and self._angular else 3
         J, xdot = np.zeros((m, self.nv)), np.empty(m)
         # the position error, the versor lemma, the saturations and the wRv blocks of J in one
         # call (scenarios/pose_compiled)
-        error, ok = _VEHICLE_ROWS[0](
+        error, ok = compiled("pose_compiled.vehicle_rows")(
             kin.wRv, kin.eta, self._goal, self.gain, self._limits, VERSOR_LEMMA_SIN_EPS, J, xdot
         )
         if not ok:  # antiparallel to the goal: the reference versor lemma's special case
@@ -146,10 +142,6 @@ class VehiclePosition(UVMSTask):
             J[:, n + 3 :] = wRv
         error = math.sqrt(lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2])
         return J, np.array(xdot), error
-
-
-#: :func:`.pose_compiled.vehicle_rows`, imported on first use.
-_VEHICLE_ROWS: list[Callable] = []
 
 
 def _altitude_row(ctx) -> np.ndarray:
