@@ -33,8 +33,13 @@ PROXIMAL_EPS = 1e-12
 
 @njit(cache=True)
 def _norm(y):  # pragma: no cover - compiled
-    """``‖y‖`` (the scale of the round-off of ``J_i y``: docs/numerics.md §1)."""
-    return np.sqrt(np.sum(y**2))
+    """``‖y‖`` (the scale of the round-off of ``J_i y``: docs/numerics.md §1). A loop: the
+    numbers of ``np.sqrt(np.sum(y**2))`` (the same squares summed in order) without its
+    temporary array."""
+    s = 0.0
+    for v in y:
+        s += v * v
+    return np.sqrt(s)
 
 
 @njit(cache=True)
@@ -62,15 +67,33 @@ def _row_dot(J, i, y):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _rows_times(J, rows, Z):  # pragma: no cover - compiled
-    """``J[rows] @ Z``."""
-    out = np.zeros((rows.size, Z.shape[1]))
+    """``J[rows] @ Z``, each entry summed over ``t`` in order; four columns per pass over the
+    row (independent sums instead of one dependent chain: the same numbers, tested bit for bit
+    in tests/test_linalg_loops.py)."""
+    r = Z.shape[1]
+    out = np.zeros((rows.size, r))
     for a in range(rows.size):
         i = rows[a]
-        for c in range(Z.shape[1]):
+        c = 0
+        while c + 4 <= r:
+            s0 = s1 = s2 = s3 = 0.0
+            for t in range(J.shape[1]):
+                v = J[i, t]
+                s0 += v * Z[t, c]
+                s1 += v * Z[t, c + 1]
+                s2 += v * Z[t, c + 2]
+                s3 += v * Z[t, c + 3]
+            out[a, c] = s0
+            out[a, c + 1] = s1
+            out[a, c + 2] = s2
+            out[a, c + 3] = s3
+            c += 4
+        while c < r:
             s = 0.0
             for t in range(J.shape[1]):
                 s += J[i, t] * Z[t, c]
             out[a, c] = s
+            c += 1
     return out
 
 
@@ -83,7 +106,7 @@ def _restrict(J, rows, Z, rank_tol, roundoff_tol):  # pragma: no cover - compile
         return Z, 0
     JZ = _rows_times(J, rows, Z)
     for a in range(rows.size):
-        nrm = np.sqrt(np.sum(J[rows[a]] ** 2))
+        nrm = _row_norm(J, rows[a])
         if nrm > 0.0:
             JZ[a] /= nrm
     Q, _, _, k = pivoted_qr(JZ.T.copy(), rank_tol)

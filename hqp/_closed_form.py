@@ -28,8 +28,9 @@ import numpy as np
 from numba import njit
 
 from . import _jit_cache
-from ._active_set import _row_dot, _rows_times
+from ._active_set import _row_dot, _row_norm, _rows_times
 from ._linalg import (
+    _reflect,
     back_substitution,
     dropped_directions,
     forward_substitution_transposed,
@@ -102,13 +103,7 @@ def _householder(Lm, V, bt):  # pragma: no cover - compiled
             continue
         b = 2.0 / vn2
         bt[j] = b
-        for col in range(j, k):
-            d = 0.0
-            for i in range(j, m):
-                d += V[i, j] * Lm[i, col]
-            d *= b
-            for i in range(j, m):
-                Lm[i, col] -= d * V[i, j]
+        _reflect(V, j, b, Lm, j, k, m)  # columns j … k − 1 (four per pass: the same numbers)
 
 
 @njit(cache=True)
@@ -154,7 +149,7 @@ def _factor(J, rows, Z, mu, tols, k_lev, views):  # pragma: no cover - compiled
     JZ = _rows_times(J, rows, Z)
     for t in range(m):
         i = rows[t]
-        nrm = np.sqrt(np.sum(J[i] ** 2))
+        nrm = _row_norm(J, i)
         mnorm[k_lev, t] = nrm if nrm > 0.0 else 1.0  # a zero row: nothing to decide
         mJ[i] = J[i]
     Mu = JZ.copy()

@@ -36,11 +36,13 @@ from ._active_set import (
     _norm,
     _restrict,
     _row_dot,
+    _row_norm,
     _rows_times,
     _tol,
 )
 from ._clock import cycles
 from ._closed_form import closed_form_step, memo_sizes
+from ._linalg import row_rounding
 from ._primal_set import _primal_active_set, _released_row
 from ._warm_set import _warm_guess, closest_point, unique_optimum
 
@@ -96,7 +98,7 @@ def _solve_level(
     gn = np.zeros(ng)
     gx = np.zeros(ng)
     for t in range(ng):
-        gn[t] = np.sqrt(np.sum(GZ[t] ** 2))
+        gn[t] = _row_norm(GZ, t)
         gx[t] = _row_dot(J, gidx[t], x)
     side = np.zeros(b - a, dtype=np.int8)
     gs = np.zeros(ng, dtype=np.int8)
@@ -263,6 +265,11 @@ def solve(
 HEAD = 4
 #: ``solve_packed``: the row data is not of the structure's size (the caller validates).
 BAD_ROWS = 3
+#: ``solve_packed``: the answer is at the resolution of ``ẏ`` — rounding ``x`` alone moves a
+#: row's value by more than the hand-over threshold (:func:`hqp._linalg.row_rounding`,
+#: ``hqp.numerics.ROUNDING_HANDOVER``, docs/numerics.md §5a): the caller hands the hierarchy to
+#: the numpy cascade, which refines. ``out[n + M + L + 1]`` then holds the rounding.
+ROUNDING = 4
 #: ``solve_packed`` flags: the warm start, the kept closed-form factors.
 WARM, USE_MEMO = 1, 2
 
@@ -273,14 +280,15 @@ def layout(M, n, L):  # pragma: no cover - compiled
     levels: ``(float memo start, float size, int memo start, int size, int8 size, out size)``.
 
     * float64: ``J`` (M × n, C order), lower (M), upper (M), ``tols`` (6), μ, active_tol, the
-      closed-form memo ``mf``;
+      rounding hand-over threshold, the closed-form memo ``mf``;
     * int64: ``(M, n, L, max_iter)``, ``ptr`` (L + 1), ``dropped`` (L), the memo ``mi``;
     * int8: equality flags (M), ``side`` (M), ``gside`` ((L + 1) × M), ``status`` (L);
     * out (float64, fresh per solve): ``x`` (n), slacks ``w`` (M), ``ticks`` (L + 1), and
       after a solve that returns OK ``status`` (L) and ``dropped`` (L) (hqp/solution.py reads
-      them when asked)."""
+      them when asked); after one that returns :data:`ROUNDING`, the rounding in place of
+      ``status[0]``."""
     floats, ints = memo_sizes(M, n, L)
-    f_memo = M * n + 2 * M + 8
+    f_memo = M * n + 2 * M + 9
     i_memo = HEAD + 2 * L + 1
     return (
         f_memo,
@@ -297,8 +305,10 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
     """:func:`solve` on per-structure buffers (:func:`layout`): ``raw`` holds the bytes of the
     stacked rows ``J``, then of the lower and the upper bounds (float64, row order), copied into
     ``fb``; the other arguments are views cut here, so that the call type-checks six arguments
-    instead of twenty (the same arrays, the same arithmetic). Returns :func:`solve`'s code, or
-    :data:`BAD_ROWS` when ``raw`` is not of the structure's size."""
+    instead of twenty (the same arrays, the same arithmetic). Returns :func:`solve`'s code,
+    :data:`BAD_ROWS` when ``raw`` is not of the structure's size, or :data:`ROUNDING` when
+    :func:`hqp._linalg.row_rounding` of the answer exceeds the threshold ``fb[t + 8]`` (the
+    hand-over test of docs/numerics.md §5a, in this call: no second dispatch)."""
     M, n, L, max_iter = ib[0], ib[1], ib[2], ib[3]
     rows = M * n + 2 * M
     if len(raw) != 8 * rows:
@@ -316,8 +326,13 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
         out[:n], out[n : n + M], status, dropped, fb[f_memo:f_end], ib[i_memo:i_end],
         flags & USE_MEMO != 0, out[n + M : n + M + L + 1],
     )  # fmt: skip
-    if code == OK:  # the Solution's status and dropped directions, the answer's own copy
-        o = n + M + L + 1
+    o = n + M + L + 1
+    if code == OK:
+        rounding = row_rounding(J, out[:n])
+        if rounding > fb[t + 8]:
+            out[o] = rounding
+            return ROUNDING
+        # the Solution's status and dropped directions, the answer's own copy
         for k in range(L):
             out[o + k] = status[k]
             out[o + L + k] = dropped[k]

@@ -20,11 +20,128 @@ from . import _jit_cache
 
 
 @njit(cache=True)
+def _column_norms(A, j, c, m):  # pragma: no cover - compiled
+    """``Σ_{i ≥ j} A[i, c + t]²`` for ``t = 0 … 3``, each summed down the rows in order."""
+    s0 = s1 = s2 = s3 = 0.0
+    for i in range(j, m):
+        a0, a1, a2, a3 = A[i, c], A[i, c + 1], A[i, c + 2], A[i, c + 3]
+        s0 += a0 * a0
+        s1 += a1 * a1
+        s2 += a2 * a2
+        s3 += a3 * a3
+    return s0, s1, s2, s3
+
+
+@njit(cache=True)
+def _reflect(V, j, b, X, c0, c1, m):  # pragma: no cover - compiled
+    """Reflector ``j`` (``V[j:, j]``, factor ``b``) on the columns ``c0 … c1 − 1`` of ``X``:
+    ``d = b·(V[j:, j] · X[j:, c])``, ``X[j:, c] −= d V[j:, j]``, each column's sum down the rows
+    in order. Four columns share a pass: four independent sums instead of one dependent chain
+    (the same operations per column, so the same numbers, ~2× faster at 13 rows)."""
+    c = c0
+    while c + 4 <= c1:
+        d0 = d1 = d2 = d3 = 0.0
+        for i in range(j, m):
+            v = V[i, j]
+            d0 += v * X[i, c]
+            d1 += v * X[i, c + 1]
+            d2 += v * X[i, c + 2]
+            d3 += v * X[i, c + 3]
+        d0 *= b
+        d1 *= b
+        d2 *= b
+        d3 *= b
+        for i in range(j, m):
+            v = V[i, j]
+            X[i, c] -= d0 * v
+            X[i, c + 1] -= d1 * v
+            X[i, c + 2] -= d2 * v
+            X[i, c + 3] -= d3 * v
+        c += 4
+    while c < c1:
+        d = 0.0
+        for i in range(j, m):
+            d += V[i, j] * X[i, c]
+        d *= b
+        for i in range(j, m):
+            X[i, c] -= d * V[i, j]
+        c += 1
+
+
+@njit(cache=True)
 def pivoted_qr(M, rank_tol):  # pragma: no cover - compiled
     """``M Π = Q R`` (Householder, column pivoting). Returns ``(Q, R, perm, k)``.
 
     ``R`` is ``k × p`` (rows beyond the rank dropped), in the pivoted column order.
+
+    The operations of the textbook loops (:func:`pivoted_qr_readable`, one column at a time),
+    four columns per pass over the rows (:func:`_reflect`, :func:`_column_norms`); forming
+    ``Q = H_0 … H_{k-1}`` skips the columns ``c < j`` on which reflector ``j`` acts on exact
+    zeros of the identity (its rows ``≥ j`` there stay ``+0``). Tested bit for bit against the
+    readable function (tests/test_linalg_loops.py).
     """
+    m, p = M.shape
+    A = M.copy()
+    perm = np.arange(p)
+    kmax = min(m, p)
+    V = np.zeros((m, kmax))
+    beta = np.zeros(kmax)
+    scale = 1.0
+    k = 0
+    for j in range(kmax):
+        best, best_norm = j, -1.0
+        c = j
+        while c < p:
+            if c + 4 <= p:
+                sums = _column_norms(A, j, c, m)
+                width = 4
+            else:
+                s = 0.0
+                for i in range(j, m):
+                    s += A[i, c] * A[i, c]
+                sums = (s, 0.0, 0.0, 0.0)
+                width = 1
+            for t in range(width):
+                if sums[t] > best_norm:
+                    best, best_norm = c + t, sums[t]
+            c += width
+        cn = np.sqrt(best_norm)
+        if j == 0:
+            scale = max(1.0, cn)
+        if cn <= rank_tol * scale:
+            break
+        if best != j:
+            for i in range(m):
+                A[i, j], A[i, best] = A[i, best], A[i, j]
+            perm[j], perm[best] = perm[best], perm[j]
+        alpha = -cn if A[j, j] >= 0.0 else cn
+        vn2 = 0.0
+        for i in range(j, m):
+            V[i, j] = A[i, j]
+        V[j, j] -= alpha
+        for i in range(j, m):
+            vn2 += V[i, j] * V[i, j]
+        if vn2 > 0.0:
+            beta[j] = 2.0 / vn2
+            _reflect(V, j, beta[j], A, j + 1, p, m)
+        A[j, j] = alpha
+        for i in range(j + 1, m):
+            A[i, j] = 0.0
+        k = j + 1
+    Q = np.eye(m)
+    for j in range(k - 1, -1, -1):  # Q = H_0 H_1 … H_{k-1}
+        if beta[j] != 0.0:
+            _reflect(V, j, beta[j], Q, j, m, m)
+    R = np.zeros((k, p))
+    for i in range(k):
+        for c in range(i, p):
+            R[i, c] = A[i, c]
+    return Q, R, perm, k
+
+
+def pivoted_qr_readable(M, rank_tol):
+    """:func:`pivoted_qr` written one column at a time (the textbook loops; plain Python, the
+    reference of the compiled function's interchanged loops: tests/test_linalg_loops.py)."""
     m, p = M.shape
     A = M.copy()
     perm = np.arange(p)
@@ -47,14 +164,12 @@ def pivoted_qr(M, rank_tol):  # pragma: no cover - compiled
         if cn <= rank_tol * scale:
             break
         if best != j:
-            for i in range(m):
-                A[i, j], A[i, best] = A[i, best], A[i, j]
+            A[:, [j, best]] = A[:, [best, j]]
             perm[j], perm[best] = perm[best], perm[j]
         alpha = -cn if A[j, j] >= 0.0 else cn
-        vn2 = 0.0
-        for i in range(j, m):
-            V[i, j] = A[i, j]
+        V[j:, j] = A[j:, j]
         V[j, j] -= alpha
+        vn2 = 0.0
         for i in range(j, m):
             vn2 += V[i, j] * V[i, j]
         if vn2 > 0.0:
@@ -67,11 +182,10 @@ def pivoted_qr(M, rank_tol):  # pragma: no cover - compiled
                 for i in range(j, m):
                     A[i, c] -= d * V[i, j]
         A[j, j] = alpha
-        for i in range(j + 1, m):
-            A[i, j] = 0.0
+        A[j + 1 :, j] = 0.0
         k = j + 1
     Q = np.eye(m)
-    for j in range(k - 1, -1, -1):  # Q = H_0 H_1 … H_{k-1}
+    for j in range(k - 1, -1, -1):
         if beta[j] == 0.0:
             continue
         for c in range(m):
@@ -81,11 +195,7 @@ def pivoted_qr(M, rank_tol):  # pragma: no cover - compiled
             d *= beta[j]
             for i in range(j, m):
                 Q[i, c] -= d * V[i, j]
-    R = np.zeros((k, p))
-    for i in range(k):
-        for c in range(i, p):
-            R[i, c] = A[i, c]
-    return Q, R, perm, k
+    return Q, np.triu(A[:k]), perm, k
 
 
 @njit(cache=True)

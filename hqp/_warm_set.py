@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from . import _jit_cache
-from ._active_set import _norm, _rows_times, _tol
+from ._active_set import _norm, _row_norm, _rows_times, _tol
 from ._linalg import back_substitution, pivoted_qr
 
 
@@ -62,7 +62,7 @@ def unique_optimum(J, kind, a, b, side, Z, rank_tol):  # pragma: no cover - comp
         return False
     B = _rows_times(J, rows[:m], Z)
     for t in range(m):
-        nrm = np.sqrt(np.sum(J[rows[t]] ** 2))
+        nrm = _row_norm(J, rows[t])
         if nrm > 0.0:
             B[t] /= nrm
     return pivoted_qr(B.T.copy(), rank_tol)[3] == r

@@ -273,6 +273,24 @@ class Inequality(Task):
         d["reference"] = _trusted_rows(ref, m)
         return task
 
+    @classmethod
+    def trusted_row(cls, J, values, name="inequality", icat=DEFAULT_ICAT_PARAMS):
+        """A one-row task from ``values = (lower, upper, reference, activation)``, a float64
+        array of four entries whose one-entry views become the task's vectors: the task
+        :meth:`trusted` builds from ``(J, values[0:1], values[1:2], name, values[2:3],
+        values[3:4], icat)``, without its per-argument checks (~0.6 µs of a 1.2 µs call). The
+        caller guarantees ``J`` of one row and ``lower ≤ upper`` (``±inf`` for a free side)."""
+        task = object.__new__(cls)
+        d = task.__dict__  # (see Equality.trusted; the same fields in the same order)
+        d["J"] = J
+        d["name"] = name
+        d["activation"] = values[3:4]
+        d["icat"] = icat
+        d["lower"] = values[0:1]
+        d["upper"] = values[1:2]
+        d["reference"] = values[2:3]
+        return task
+
     def residual(self, x: np.ndarray) -> np.ndarray:
         """Slack ``w`` of this task at ``x``: ``J x`` minus its projection on ``[lower, upper]``."""
         y = self.J @ x

@@ -22,10 +22,12 @@
   certified by its KKT conditions, so a warm solve returns the cold solve's optimum. The
   closed-form factorizations of levels whose rows (and entering nullspace) did not change are
   kept too (:mod:`hqp._closed_form`, ``keep_factors``);
-* **fallback**: when the kernel cannot certify a level (or raises, or is not installed) the
-  solve is redone by the reference numpy cascade on the chosen backend, so valid input never
-  fails on the fast path either. ``Solution.extras["kernel"]`` says which path answered, and
-  ``Solution.fallbacks`` names the level the kernel could not certify and why.
+* **fallback**: when the kernel cannot certify a level (or raises, or is not installed), or
+  its answer is at the resolution of ``ẏ`` (the hand-over test of docs/numerics.md §5a, run
+  inside the kernel call: :data:`hqp._kernel.ROUNDING`), the solve is redone by the reference
+  numpy cascade on the chosen backend, so valid input never fails on the fast path either.
+  ``Solution.extras["kernel"]`` says which path answered, and ``Solution.fallbacks`` names the
+  level the kernel could not certify and why.
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ MAX_ACTIVE_SET_ITERATIONS = 100
 WARM_CACHE_SIZE = 32
 
 # hqp/_kernel.py's flags and codes of solve_packed (not imported here: numba loads with it)
-_WARM, _USE_MEMO, _BAD_ROWS, _NOT_FINITE = 1, 2, 3, 2
+_WARM, _USE_MEMO, _BAD_ROWS, _NOT_FINITE, _ROUNDING = 1, 2, 3, 2, 4
 _J, _SHAPE, _LOWER, _UPPER = (operator.attrgetter(a) for a in ("J", "shape", "lower", "upper"))
 #: Solution.status names by the kernel's status codes.
 _STATUS_NAMES = ("", "closed-form", "active-set", "locked")
@@ -89,7 +91,8 @@ class _Structure:
     each solve), tolerances, level pointers, the kept active-set guesses and statuses, the
     closed-form memo; and the level slices and status names of its solutions."""
 
-    __slots__ = ("n", "levels", "fb", "ib", "sb", "J", "status", "memo_i", "out_size", "parts")
+    __slots__ = ("n", "levels", "fb", "ib", "sb", "J", "status", "memo_i", "out_size", "parts",
+                 "rounding_at")  # fmt: skip
 
     def __init__(self, levels: Sequence[Level], n: int, tols: np.ndarray, mu: float,
                  active_tol: float, kernel, backend: str) -> None:  # fmt: skip
@@ -102,6 +105,7 @@ class _Structure:
         self.J = self.fb[: M * n].reshape((M, n))  # the stacked rows, as the kernel copied them
         self.fb[t : t + 6] = tols
         self.fb[t + 6], self.fb[t + 7] = mu, active_tol
+        self.fb[t + 8] = ROUNDING_HANDOVER  # the kernel's hand-over test (docs/numerics.md §5a)
         self.ib = np.zeros(i_end, dtype=np.int64)
         self.ib[: kernel.HEAD] = (M, n, L, MAX_ACTIVE_SET_ITERATIONS)
         self.ib[kernel.HEAD : q] = ptr
@@ -112,6 +116,7 @@ class _Structure:
         bounds = (ptr + n).tolist()  # the slacks follow x in a solve's output buffer
         slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         o = n + M + L + 1  # then the level cycle counts, the statuses, the dropped directions
+        self.rounding_at = o  # (hqp/_kernel.py ROUNDING: the rounding in place of the statuses)
         self.parts = (backend, slices, slice(n + M, o), slice(o, o + L), slice(o + L, o + 2 * L),
                       _STATUS_NAMES)  # fmt: skip
 
@@ -139,11 +144,9 @@ class KernelCascade:
 
     def __init__(self, solver: CascadeQP, warm_start: bool = True):
         from . import _kernel  # numba compiles (or loads its on-disk cache) here, not at import
-        from ._linalg import row_rounding
 
         self._kernel = _kernel
         self._solve = _kernel.solve_packed
-        self._row_rounding = row_rounding
         self.reference = copy.copy(solver)
         self.reference._fast = None  # the same settings, on the numpy path
         self.warm_start = warm_start
@@ -193,11 +196,11 @@ class KernelCascade:
             reason = self._fallback_reason(-1, st.status, exc)
             return self._fallback(levels, reason, start)
         if code:
+            if code == _ROUNDING:  # docs/numerics.md §5a; the kept statuses stay (as before)
+                rounding = out[st.rounding_at]
+                why = f"numba kernel answer at the resolution of ẏ (rounding {rounding:.1e})"
+                return self._fallback(levels, (int(st.status.size), why), start)
             return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
-        rounding = self._row_rounding(st.J, out[: st.n])  # docs/numerics.md §5a
-        if rounding > ROUNDING_HANDOVER:
-            why = f"numba kernel answer at the resolution of ẏ (rounding {rounding:.1e})"
-            return self._fallback(levels, (int(st.status.size), why), start)
         counts = self.counts
         counts["kernel"] += 1
         counts["warm"] += warm

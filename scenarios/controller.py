@@ -254,7 +254,7 @@ class Controller:
             extra.append(sol)
             return sol
 
-        nu = s.command[n_arm:].copy()
+        nu = s.command[n_arm:]  # (a view: the solution's x is never rewritten; copied below)
         if s.old_levels is None:
             command = arm_solve(s.solved, nu).x.copy()  # [q̇; ν]: this solve's q̇, the first's ν
             command[n_arm:] = nu

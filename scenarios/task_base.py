@@ -160,12 +160,11 @@ class UVMSTask:
             J = cache[start, count] = _read_only(J)
         return J
 
-    def _vehicle_rows(self, lin=None, ang=None) -> np.ndarray:
-        J = np.zeros((1, self.nv))
-        if lin is not None:
-            J[0, self.n_arm : self.n_arm + 3] = lin
-        if ang is not None:
-            J[0, self.n_arm + 3 :] = ang
+    def _zero_row(self) -> np.ndarray:
+        """A zero row (1 × nv), shared by every step's task (cached, read-only)."""
+        J = self.__dict__.get("_zero_J")
+        if J is None:
+            J = self.__dict__["_zero_J"] = _read_only(np.zeros((1, self.nv)))
         return J
 
     def _full_activation(self, m: int, phase: float) -> np.ndarray:
@@ -224,9 +223,7 @@ class UVMSTask:
             if type(lo) is float and type(up) is float and type(xdot) is float:
                 # the four one-entry rows as views of one array: one numpy call instead of three
                 v = np.array((lo, up, xdot, a))
-                return hqp.Inequality.trusted(
-                    J, v[0:1], v[1:2], self.name, v[2:3], v[3:4], icat=self.icat
-                )
+                return hqp.Inequality.trusted_row(J, v, self.name, self.icat)
             a = np.array((a,))
         else:
             a = self._total_activation(activation, phase, m)

@@ -52,7 +52,7 @@ class HorizontalAttitude(UVMSTask):
         tilt = math.sqrt(phi_x * phi_x + phi_y * phi_y)
         a = inc01(self.phi_low, self.phi_high, tilt)
         if tilt <= DIRECTION_EPS:
-            return self._inequality(self._vehicle_rows(), None, None, 0.0, a, phase), tilt
+            return self._inequality(self._zero_row(), None, None, 0.0, a, phase), tilt
         xdot = -self.gain * tilt
         upper = banded_bound(xdot, a, self.gain * (self.phi_high - self.phi_low), "upper")
         J = np.zeros((1, self.nv))

@@ -51,3 +51,31 @@ def test_rows_of_ordinary_size_stay_on_the_kernel():
     tasks = [[hqp.Equality(J[:2], np.ones(2))], [hqp.Inequality(J[2:], -np.ones(1), np.ones(1))]]
     sol = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
     assert sol.extras["kernel"] == "numba"
+
+
+def test_the_kernel_hands_over_exactly_above_its_threshold(monkeypatch):
+    """The hand-over test runs inside the kernel call (``hqp._kernel.ROUNDING``, its threshold
+    in the structure's float buffer): at a threshold equal to the answer's rounding
+    (``hqp._linalg.row_rounding``, uncompiled) the kernel answers; one ulp below it the
+    hierarchy is handed over, the message quoting that rounding."""
+    from hqp._linalg import row_rounding
+
+    rng = np.random.default_rng(11)
+    J = rng.standard_normal((5, 6)) * np.array([[1.0], [3.0], [0.5], [2.0], [1.0]])
+    tasks = [
+        [hqp.Inequality(J[:2], -np.ones(2), 0.1 * np.ones(2))],
+        [hqp.Equality(J[2:4], np.array([1.0, -2.0]))],
+        [hqp.Equality(J[4:], np.array([0.5]))],
+    ]
+    sol = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
+    assert sol.extras["kernel"] == "numba"
+    rounding = row_rounding.py_func(J, sol.x)
+    assert rounding > 0.0
+    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", rounding)
+    at = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
+    assert at.extras["kernel"] == "numba"
+    np.testing.assert_array_equal(at.x, sol.x)
+    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", np.nextafter(rounding, 0.0))
+    below = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
+    assert below.extras["kernel"] == "fallback"
+    assert f"rounding {rounding:.1e}" in below.fallbacks[len(tasks)]

@@ -37,6 +37,28 @@ def test_trusted_inequality_is_the_validated_inequality():
         )
 
 
+def test_trusted_row_is_the_validated_one_row_inequality():
+    """``Inequality.trusted_row(J, (lower, upper, reference, activation))``: the task the
+    validating constructor builds from the same four numbers (a free side as ±inf)."""
+    J = np.array([[0.0, 1.0, -2.0]])
+    for lo, up, ref, act in [
+        (-np.inf, 0.3, 0.1, 0.5),
+        (-0.2, np.inf, 0.0, 1.0),
+        (-1.0, 1.0, 0.5, 0.0),
+    ]:
+        row = hqp.Inequality.trusted_row(J, np.array((lo, up, ref, act)), "r", (1e-3, 1e-2, 1.0))
+        checked = hqp.Inequality(J, lo, up, "r", ref, act, (1e-3, 1e-2, 1.0))
+        assert_same_task(row, checked)
+    # the comparison can fail: reference and activation swapped
+    swapped = hqp.Inequality.trusted_row(J, np.array((-1.0, 1.0, 0.25, 0.5)), "r")
+    try:
+        assert_same_task(swapped, hqp.Inequality(J, -1.0, 1.0, "r", 0.5, 0.25))
+    except AssertionError:
+        pass
+    else:
+        raise AssertionError("a swapped reference/activation went unnoticed")
+
+
 def test_scenario_tasks_build_trusted_tasks_equal_to_validated_ones():
     from hqp.scenarios.tasks import TASK_TYPES, Context
 
