@@ -130,18 +130,30 @@ def null_basis(M: np.ndarray, n: int, rank_tol: float) -> np.ndarray:
 
 
 def active_rows(p: LsiProblem, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows within ``tol`` (relative) of their lower / upper bound at ``v``."""
+    """Rows within ``tol`` (relative) of their lower / upper bound at ``v``.
+
+    A row is at one bound only, the nearer one, unless ``lo == up`` (an equality: both, any
+    sign). An interval narrower than the tolerance is within it of both bounds; taken as at
+    both, its multiplier could have either sign (the certificate no longer saw which side the
+    objective wants) and a polish held it at its lower bound wherever the answer was: a row of
+    norm 3.4e3 with an interval 1.7e-4 wide was moved from its upper bound, where hqp's active
+    set had put it, to its lower one, and the level below came out 1.9e-8 too high
+    (fuzz ``scaled`` 2213006653; docs/numerics.md §2 step 3)."""
     y = p.M @ v
     scale = tol * p.row_scale(v)
     with np.errstate(invalid="ignore"):  # inf − inf on absent sides: never active
-        at_lo = np.isfinite(p.lo) & (np.abs(y - p.lo) <= scale)
-        at_up = np.isfinite(p.up) & (np.abs(y - p.up) <= scale)
-    return at_lo, at_up
+        d_lo, d_up = np.abs(y - p.lo), np.abs(y - p.up)
+        at_lo = np.isfinite(p.lo) & (d_lo <= scale)
+        at_up = np.isfinite(p.up) & (d_up <= scale)
+    both = at_lo & at_up & (p.lo < p.up)
+    nearer_up = d_up < d_lo
+    return at_lo & ~(both & nearer_up), at_up & ~(both & ~nearer_up)
 
 
 def certify(p: LsiProblem, v: np.ndarray, num: CascadeNumerics, active_tol: float) -> bool:
     """KKT certificate of ``v``: feasible, and ``∇ = Σ λ_i m_i`` with ``λ ≥ 0`` on rows at their
-    lower bound and ``λ ≤ 0`` on rows at their upper bound (any sign when both).
+    lower bound and ``λ ≤ 0`` on rows at their upper bound (any sign on ``lo == up`` rows; a
+    narrower interval is at its nearer bound only, :func:`active_rows`).
 
     The stationarity test is made in Jacobi-scaled variables (each column of ``E`` of unit
     norm): a slack whose objective weight is 1e-12 of the largest still has its gradient
