@@ -79,11 +79,7 @@ class _Structure:
         near = num.feasibility_tol * scale * norms
         with np.errstate(invalid="ignore"):
             at_lo = ineq & ~slack & (np.abs(y - lo) <= near)
-            at_up = ineq & ~slack & (np.abs(y - up) <= near)
-            # within ``near`` of both bounds (an interval narrower than it): the nearer one,
-            # as hqp.active_set.active_rows
-            at_up &= ~at_lo | (np.abs(y - up) < np.abs(y - lo))
-            at_lo &= ~at_up
+            at_up = ineq & ~slack & (np.abs(y - up) <= near) & ~at_lo
         target = np.where(eq, lo, np.where(w < 0, lo, up))
         ls = eq | slack
         self.ls = [
