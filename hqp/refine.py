@@ -143,8 +143,9 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
     left outside its bound by two of them, its level reads ‖w‖² = 5e-10 where the optimum is
     0 (fuzz ``scaled`` 2026006824, 4242012739) — a correction below the resolution of ``ẏ``,
     which the refinement does not apply. Here the rows held are aimed ``INWARD_ROUNDINGS``
-    roundings inside their bound; the result is kept only if no met row is farther out than
-    before, one is nearer, and no level is worse (exact residuals)."""
+    roundings inside their bound, and so is every met row the step then pushes out (at most
+    ``MAX_ADDED_HOLDS`` more, one round each); the result is kept only if no met row is
+    farther out than before, one is nearer, and no level is worse (exact residuals)."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
     s = _Structure(levels, x, num)
@@ -156,11 +157,26 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
     if not np.any(out != 0):
         return x
     margin = INWARD_ROUNDINGS * np.finfo(float).eps * (np.abs(J) @ np.abs(x))
-    for k in np.flatnonzero(out != 0):
+    aimed = out != 0
+    for k in np.flatnonzero(aimed):
         s.hold(int(k), bool(out[k] > 0), float(margin[k]))
-    candidate = x + _correction(s, x, num)
-    after = interval_residual(exact_residuals(J, candidate, zero), lo, up)
-    if np.any(np.abs(after) > np.abs(out)) or not np.abs(after).sum() < np.abs(out).sum():
+    for _ in range(MAX_ADDED_HOLDS + 1):
+        candidate = x + _correction(s, x, num)
+        after = interval_residual(exact_residuals(J, candidate, zero), lo, up)
+        pushed = np.abs(after) > np.abs(out)
+        if not pushed.any():
+            break
+        # A met row the step pushes out (by round-off: 4e-14 while it brought a row of norm
+        # 3.2e6 in from 1.5e-5, fuzz ``scaled`` 2213006725) is aimed inside too, and the step
+        # computed again, as the rows a refinement step crosses (_refine_once).
+        if (pushed & aimed).any():
+            return x
+        for k in np.flatnonzero(pushed):
+            s.hold(int(k), bool(after[k] > 0), float(margin[k]))
+        aimed |= pushed
+    else:
+        return x
+    if not np.abs(after).sum() < np.abs(out).sum():
         return x
     return candidate if _no_level_worse(levels, x, candidate, num) else x
 

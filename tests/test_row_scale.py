@@ -14,8 +14,10 @@ import warnings
 import fuzz_cases as F
 import numpy as np
 import pytest
+from test_narrow_intervals import both_sides_rule
 
 import hqp
+import hqp.active_set
 from hqp.active_set import LsiProblem
 from hqp.numerics import DEFAULT_NUMERICS
 
@@ -53,6 +55,10 @@ def test_scaled_2026006932_meets_the_50_digit_optimum(monkeypatch):
 
     monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
     assert _exact_everywhere("quadprog")
-    # ... and the criterion can fail: with the normwise scale the cascade misses level 0.
+    # ... and the criterion can fail: with the normwise scale the cascade misses level 0 —
+    # once a narrow interval is taken as active at both bounds too (with the nearer-bound rule
+    # of hqp.active_set.active_rows the case is met even with the normwise scale:
+    # docs/numerics.md §6, 2026-12-24).
     monkeypatch.setattr(LsiProblem, "own_scale", LsiProblem.row_scale)
+    monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
     assert not _exact_everywhere("quadprog")

@@ -1,0 +1,105 @@
+"""Rows whose interval is narrower than the activity tolerance (docs/numerics.md §2 step 3).
+
+At ``‖ẏ‖`` = 1e5 the tolerance ``1e-9 · ‖ẏ‖`` of a polish guess is 1e-4 in a unit row's own
+units: an interval 1e-4 wide is within it of *both* bounds. Taken as active at both, its
+multiplier could have either sign, so the certificate could not see which bound the objective
+wants, and the polish held every such row at its lower bound. Five cases of the fresh seed
+2213 and one of seed 2026, wrong on every backend of the merged code, came from that: a row of
+norm 3e3 … 2e6 with an interval 1e-6 … 5e-4 wide (unit) held at the bound the optimum does not
+hold, and a lower level 1e-8 … 3e-6 (relative) off its optimum. A row is now active at its
+nearer bound only (``lo == up`` rows at both: an equality, any sign).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import fuzz_cases as F
+import numpy as np
+import pytest
+
+import hqp
+import hqp.active_set as AS
+from hqp.active_set import LsiProblem
+from hqp.backends import PREFERRED_BACKENDS
+from hqp.numerics import DEFAULT_NUMERICS as NUM
+
+BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
+
+
+def both_sides_rule(p, v, tol):
+    """The rule before the fix: a row within ``tol`` of a bound is active there, both if both."""
+    y = p.M @ v
+    scale = tol * p.row_scale(v)
+    with np.errstate(invalid="ignore"):
+        at_lo = np.isfinite(p.lo) & (np.abs(y - p.lo) <= scale)
+        at_up = np.isfinite(p.up) & (np.abs(y - p.up) <= scale)
+    return at_lo, at_up
+
+
+def _narrow():
+    """``min ½(v − 1)²`` on ``0 ≤ v ≤ 1e-4``, posed around a point of size 1e6: the
+    optimum is the upper bound, and ``active_tol · (‖v‖ + 1e6)`` = 1e-3 exceeds the width."""
+    one = np.ones((1, 1))
+    return LsiProblem(one, np.ones(1), one, np.zeros(1), np.full(1, 1e-4), 1e6)
+
+
+def test_a_row_within_tolerance_of_both_bounds_is_active_at_the_nearer_one():
+    p = _narrow()
+    at_lo, at_up = AS.active_rows(p, np.array([0.9e-4]), NUM.active_tol)
+    assert not at_lo[0] and at_up[0]
+    at_lo, at_up = AS.active_rows(p, np.array([0.1e-4]), NUM.active_tol)
+    assert at_lo[0] and not at_up[0]
+    # an equality row (lo == up) is at both: its multiplier has any sign
+    eq = LsiProblem(p.E, p.f, p.M, np.zeros(1), np.zeros(1), 1e6)
+    assert all(side[0] for side in AS.active_rows(eq, np.zeros(1), NUM.active_tol))
+    # The criterion can fail: the rule before took the row as active at both bounds.
+    assert all(side[0] for side in both_sides_rule(p, np.array([0.9e-4]), NUM.active_tol))
+
+
+def test_the_certificate_sees_which_bound_of_a_narrow_interval_the_objective_wants(monkeypatch):
+    p = _narrow()
+    assert AS.certify(p, np.array([1e-4]), NUM, NUM.active_tol)  # the optimum
+    assert not AS.certify(p, np.array([0.0]), NUM, NUM.active_tol)  # 1e-4 from it: wrong side
+    v, ok = AS.polish(p, np.array([0.9e-4]), NUM)
+    assert ok and v[0] == 1e-4
+    # The criterion can fail: at both bounds, the wrong one is certified and polish goes there.
+    monkeypatch.setattr(AS, "active_rows", both_sides_rule)
+    assert AS.certify(p, np.array([0.0]), NUM, NUM.active_tol)
+    v, ok = AS.polish(p, np.array([0.9e-4]), NUM)
+    assert ok and v[0] == 0.0
+
+
+# (seed, first level wrong on quadprog with the rule before): a row of norm 3.4e3, 3.7e3, 1.5e5,
+# 1.7e6, 3.4e5 and 7.5e4 with an interval 1.7e-4, 5e-4, 3.6e-7, 1.4e-6, … and 2.6e-5 wide
+# (unit), held at the bound the 50-digit optimum does not hold.
+CASES = [
+    (2213006653, 5),
+    (2213006656, 2),
+    (2213006792, 6),
+    (2213006814, 6),
+    (2213006849, 2),
+    (2026006778, 9),
+]
+
+
+@pytest.mark.parametrize("seed, level", CASES)
+def test_fuzz_cases_with_narrow_intervals_meet_the_50_digit_optimum(seed, level, monkeypatch):
+    """Every backend meets the certified 50-digit optimum on every level (the answer evaluated
+    exactly); with the rule before, quadprog misses it at ``level``."""
+    lexmp = pytest.importorskip("lexmp")
+    levels = F.case("scaled", seed)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+        exact = lexmp.solve(bounds, list(answers.values()))
+        assert exact.certified
+        for b, x in answers.items():
+            got = lexmp.exact_residuals(bounds, x)
+            assert F.first_wrong_level(got, exact.residuals) is None, b
+        # The criterion can fail: with a row active at both bounds, the level is missed.
+        monkeypatch.setattr(AS, "active_rows", both_sides_rule)
+        x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == level
