@@ -99,5 +99,7 @@ INWARD_ROUNDINGS = 4.0
 #: correction leaves a met row: the structure read off the answer at ``feasibility_tol`` misses
 #: a row that the exact optimum holds (``scaled`` 2026006923: a level-1 row 2.5e-6 inside its
 #: bound in the answer, on it in the 50-digit optimum; level 2 was 4.8e-9 high, so level 3
-#: 1.4e-8).
+#: 1.4e-8). The same count bounds the met rows that the last, inward step
+#: (:func:`hqp.refine._onto_met_rows`) pushes out and then aims inside too (``scaled``
+#: 2213006725 on osqp: one, pushed out by 4e-14).
 MAX_ADDED_HOLDS = 4

@@ -191,7 +191,7 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
     for added in range(MAX_ADDED_HOLDS + 1):
         delta = _correction(s, x, num)
         candidate = x + delta
-        if not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x):
+        if _below_resolution(delta, x):
             # A correction within the last places of ẏ only rounds it again: a row of norm 1e6
             # at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place, and such a correction
             # put a met row on the wrong side of its bound (``scaled`` 77000466). It is kept
@@ -214,6 +214,19 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
             return x  # a held row the correction does not meet: the structure is not the answer's
         s.hold(*crossed)
     return x
+
+
+def _below_resolution(delta: np.ndarray, x: np.ndarray) -> bool:
+    """Does the correction move no component of ``ẏ`` by more than one unit in its last place
+    (``np.spacing``)? Such a correction only rounds ``ẏ`` again.
+
+    Componentwise, not normwise: ``n · eps · ‖ẏ‖`` took a correction that moved a component 39
+    units in its last place (one 1e3 times smaller than ‖ẏ‖) for rounding, and the correction
+    was judged by the guard of sub-resolution ones, which a level at 2e-23 → 4e-23 (half a unit
+    of its rows' last place either way) refused: level 2 stayed at 2.5e-10 where the correction,
+    the 50-digit optimum rounded to double, reads 5e-12 (fuzz ``scaled`` 2213006768 on osqp;
+    2213006881 on osqp and daqp, 2412007270 on osqp alike)."""
+    return bool(np.all(np.abs(delta) <= np.spacing(np.abs(x))))
 
 
 def _correction(s: _Structure, x: np.ndarray, num: CascadeNumerics) -> np.ndarray:

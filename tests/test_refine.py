@@ -36,6 +36,12 @@ def _bounds(name, seed):
     return F.to_bounds(levels, F.n_vars(levels))
 
 
+def _normwise_resolution(delta, x):
+    """The rule before 2026-12-24: a correction below ``n · eps · ‖ẏ‖`` is within the last
+    places of ẏ (hqp.refine._below_resolution is componentwise)."""
+    return not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x)
+
+
 def test_exact_residuals_are_correctly_rounded():
     rng = np.random.default_rng(3)
     A = rng.standard_normal((6, 9)) * 10 ** rng.uniform(-6, 6, (6, 1))
@@ -142,13 +148,13 @@ def test_met_rows_left_outside_by_round_off_are_met_exactly(seed, backend, monke
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
     # The criterion can fail: without that last step (and without the sub-resolution
-    # corrections, which reach some of these rows too) level 0 is missed — on 2026006824 once
-    # a narrow interval is taken as active at both bounds too (with the nearer-bound rule it
-    # is met without them, docs/numerics.md §6, 2026-12-24).
+    # corrections, which reach some of these rows too) level 0 is missed — once a narrow
+    # interval is taken as active at both bounds and the resolution of ẏ is normwise, as
+    # before 2026-12-24 (with those two rules the case is met without them, numerics.md §6).
     import hqp.refine
 
     monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
-
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
     monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
     sol = _solve("scaled", seed, backend)
@@ -176,6 +182,9 @@ def test_corrections_within_the_last_places_are_kept_where_they_make_a_level_bet
 
     monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
     monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    # (and the normwise resolution of before: componentwise, these corrections are not
+    # within the last places of ẏ, and are applied without the guard)
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     sol = _solve("scaled", seed)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
 
@@ -194,9 +203,48 @@ def test_met_rows_the_inward_step_pushes_out_are_aimed_inside_too(monkeypatch):
     exact = lexmp.solve(bounds, [sol.x])
     assert exact.certified
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
-    # The criterion can fail: with no row added to the aimed ones, level 3 is missed.
+    # The criterion can fail: with no row added to the aimed ones, level 3 is missed (with the
+    # normwise resolution of ẏ: the componentwise one applies the refinement's own correction
+    # here before the last step, and that meets level 3 too).
     import hqp.refine
 
     monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     sol = _solve("scaled", 2213006725, "osqp")
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 3
+
+
+def test_the_resolution_of_the_answer_is_componentwise():
+    """A correction is within the last places of ẏ when no component moves by more than one
+    unit in its own last place; 39 units of a component 1e3 times smaller than ‖ẏ‖ are a real
+    correction, though far below ``n · eps · ‖ẏ‖``."""
+    from hqp.refine import _below_resolution
+
+    x = np.array([1e5, 1e2, 0.0])
+    assert _below_resolution(np.spacing(x) * [1, -1, 0], x)
+    assert _below_resolution(np.zeros(3), x)
+    step = np.array([0.0, 39 * np.spacing(1e2), 0.0])
+    assert not _below_resolution(step, x)
+    assert not _below_resolution(np.array([0.0, 0.0, 1e-300]), x)  # a component at 0 moves
+    assert _normwise_resolution(step, x)  # the criterion can fail: normwise, it is "rounding"
+
+
+@pytest.mark.parametrize("seed, backend, level", [(2213006768, "osqp", 2), (2412007270, "osqp", 5)])
+def test_corrections_beyond_one_unit_of_a_component_are_applied(seed, backend, level, monkeypatch):
+    """Fresh seeds 2213 and 2412 on osqp: the refinement's correction, the 50-digit optimum
+    rounded to double (to the bit on 2213006768), moved components by up to 39 units in their
+    last place — below ``n · eps · ‖ẏ‖``, so it was judged as rounding and refused for a level
+    at 2e-23 → 4e-23; level 2 stayed at 2.5e-10 (optimum 0, rounded optimum 5e-12)."""
+    lexmp = pytest.importorskip("lexmp")
+    if backend not in BACKENDS:
+        pytest.skip(f"{backend} not installed")
+    bounds = _bounds("scaled", seed)
+    sol = _solve("scaled", seed, backend)
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    import hqp.refine  # the criterion can fail: with the normwise resolution, level is missed
+
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
+    sol = _solve("scaled", seed, backend)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
