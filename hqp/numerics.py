@@ -103,3 +103,11 @@ INWARD_ROUNDINGS = 4.0
 #: (:func:`hqp.refine._onto_met_rows`) pushes out and then aims inside too (``scaled``
 #: 2213006725 on osqp: one, pushed out by 4e-14).
 MAX_ADDED_HOLDS = 4
+
+#: Fraction of one unit in the last place of a level's rows (``eps · ‖J_k‖ · ‖ẏ‖``) below which
+#: two exactly evaluated values of the level's ‖w_k‖² (the squares of such fractions) are
+#: taken as equal by the refinement's comparisons of candidates (:mod:`hqp.refine`): below it
+#: a difference is the rounding of ``ẏ`` itself, and must not decide before a real difference
+#: at a lower level. A level 1.2e-9 above its optimum of 0 on rows of norm 1.9e6 at ‖ẏ‖ = 1.6e5
+#: is a quarter of one such unit squared, and real (fuzz ``scaled`` 2026006082).
+LAST_PLACE_FRACTION = 1e-2

@@ -27,7 +27,13 @@ import numpy as np
 
 from .active_set import graded_lstsq, row_norms
 from .hierarchy import StackedLevel
-from .numerics import INWARD_ROUNDINGS, MAX_ADDED_HOLDS, CascadeNumerics, numerical_rank
+from .numerics import (
+    INWARD_ROUNDINGS,
+    LAST_PLACE_FRACTION,
+    MAX_ADDED_HOLDS,
+    CascadeNumerics,
+    numerical_rank,
+)
 from .tasks import interval_residual
 
 _SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting of a double into two 26-bit halves
@@ -79,7 +85,14 @@ class _Structure:
         near = num.feasibility_tol * scale * norms
         with np.errstate(invalid="ignore"):
             at_lo = ineq & ~slack & (np.abs(y - lo) <= near)
-            at_up = ineq & ~slack & (np.abs(y - up) <= near) & ~at_lo
+            at_up = ineq & ~slack & (np.abs(y - up) <= near)
+            # An interval narrower than ``near`` is within it of both bounds: the row is held
+            # at the nearer one, as hqp.active_set.active_rows. At its lower bound whatever the
+            # answer, a row of norm 1e6 with an interval 1.9e-6 wide (unit) that the cascade
+            # had put at its upper bound, the 50-digit optimum's, was moved across the interval
+            # by the correction (fuzz ``scaled`` 2213006791).
+            at_up &= ~at_lo | (np.abs(y - up) < np.abs(y - lo))
+            at_lo &= ~at_up
         target = np.where(eq, lo, np.where(w < 0, lo, up))
         ls = eq | slack
         self.ls = [
@@ -145,7 +158,8 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
     which the refinement does not apply. Here the rows held are aimed ``INWARD_ROUNDINGS``
     roundings inside their bound, and so is every met row the step then pushes out (at most
     ``MAX_ADDED_HOLDS`` more, one round each); the result is kept only if no met row is
-    farther out than before, one is nearer, and no level is worse (exact residuals)."""
+    farther out than before, one is nearer, and no level is worse (exact residuals, each
+    level on its own: :func:`_no_level_worse_anywhere`)."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
     s = _Structure(levels, x, num)
@@ -178,7 +192,26 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
         return x
     if not np.abs(after).sum() < np.abs(out).sum():
         return x
-    return candidate if _no_level_worse(levels, x, candidate, num) else x
+    return candidate if _no_level_worse_anywhere(levels, x, candidate) else x
+
+
+def _no_level_worse_anywhere(levels: list[StackedLevel], x, candidate) -> bool:
+    """Is no level of ``candidate`` worse than at ``x`` by more than the band of
+    :func:`_lex_compare` (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``; exact residuals)?
+
+    The last, inward step only moves ``ẏ`` in its last places to put met rows inside: it
+    must not trade one level for another there. Judged lexicographically at the rounding of
+    each level (:func:`_no_level_worse`), it took level 2 from 2e-11 to 5.3e-10 for a level
+    3 row (fuzz ``scaled`` 2213006724), and from 1.7e-9 to 2.8e-9 (2213006791), both levels
+    within ``(n · eps · ‖J_k‖ · ‖ẏ‖)²`` of their rows' rounding."""
+    for level in levels:
+        zero = np.zeros(level.J.shape[0])
+        w_x = interval_residual(exact_residuals(level.J, x, zero), level.lower, level.upper)
+        w_c = interval_residual(exact_residuals(level.J, candidate, zero), level.lower, level.upper)
+        band = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(x))
+        if float(w_c @ w_c) > float(w_x @ w_x) + band * band:
+            return False
+    return True
 
 
 def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
@@ -283,15 +316,16 @@ def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
 
 def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
     """−1 if ``a`` is lexicographically better than ``b`` (per-level ‖w_k‖², exact residuals),
-    +1 if worse, 0 if no level differs by more than 1e-2 of one unit in the last place of the
-    level's rows (``(1e-2 · eps · ‖J_k‖ · ‖ẏ‖)²``): below that a difference is the rounding of
+    +1 if worse, 0 if no level differs by more than ``LAST_PLACE_FRACTION`` (1e-2) of one
+    unit in the last place of the level's rows (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``):
+    below that a difference is the rounding of
     ``ẏ`` itself, and must not decide before a real difference at a lower level."""
     for level in levels:
         zero = np.zeros(level.J.shape[0])
         w_a = interval_residual(exact_residuals(level.J, a, zero), level.lower, level.upper)
         w_b = interval_residual(exact_residuals(level.J, b, zero), level.lower, level.upper)
         fa, fb = float(w_a @ w_a), float(w_b @ w_b)
-        ulp = 1e-2 * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(b))
+        ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(b))
         if abs(fa - fb) > ulp * ulp:
             return -1 if fa < fb else 1
     return 0
