@@ -70,6 +70,41 @@ def test_the_certificate_sees_which_bound_of_a_narrow_interval_the_objective_wan
     assert ok and v[0] == 0.0
 
 
+def test_the_refinement_holds_a_narrow_interval_at_its_nearer_bound():
+    """The refinement (hqp/refine.py) reads which rows the answer holds within
+    ``feasibility_tol · ‖ẏ‖`` (unit rows) of a bound: at ‖ẏ‖ = 2e6 that is 2e-6, wider than
+    this row's interval (1e-6). The answer is at the upper bound; held at the lower one, the
+    correction would move it across the interval (fuzz ``scaled`` 2213006791: a row of norm
+    1e6 with an interval 1.9e-6 wide moved off the 50-digit optimum's bound). Fails on the rule
+    before (the lower bound whenever both are near: commit d969dd8)."""
+    from hqp.hierarchy import stack
+    from hqp.refine import _Structure
+
+    level = stack([hqp.Inequality(np.array([[1e6, 0.0]]), np.zeros(1), np.ones(1))], 2)
+    x = np.array([1e-6 * (1 - 1e-12), 2e6])  # the row at 1 − 1e-12: its upper bound
+    assert _Structure([level], x, NUM).h.tolist() == [1.0]
+    x[0] = 1e-18  # and at the lower bound when that is the nearer one
+    assert _Structure([level], x, NUM).h.tolist() == [0.0]
+
+
+def no_farther_than_the_rounded_optimum(bounds, exact, x) -> bool:
+    """The fuzz benchmark's judgement (benchmarks/fuzz.py, ``_settle``): every level meets the
+    50-digit optimum, or the case is beyond double precision (the optimum rounded to double
+    misses it, first at level ``k_r``) and ``x`` misses no level before ``k_r`` and is no
+    farther than the rounded optimum there (*unrepresentable*, not *wrong*)."""
+    lexmp = pytest.importorskip("lexmp")
+    want = exact.residuals
+    got = lexmp.exact_residuals(bounds, x)
+    k = F.first_wrong_level(got, want)
+    if k is None:
+        return True
+    rounded = lexmp.exact_residuals(bounds, exact.x)
+    k_r = F.first_wrong_level(rounded, want)
+    if k_r is None or k < k_r:
+        return False
+    return k > k_r or abs(got[k] - want[k]) <= abs(rounded[k] - want[k])
+
+
 # (seed, first level wrong on quadprog with the rule before): a row of norm 3.4e3, 3.7e3, 1.5e5,
 # 1.7e6, 3.4e5 and 7.5e4 with an interval 1.7e-4, 5e-4, 3.6e-7, 1.4e-6, … and 2.6e-5 wide
 # (unit), held at the bound the 50-digit optimum does not hold.
@@ -78,7 +113,7 @@ CASES = [
     (2213006656, 2),
     (2213006792, 6),
     (2213006814, 6),
-    (2213006849, 2),
+    (2213006849, 2),  # beyond double precision at level 4 (below): unrepresentable there
     (2026006778, 9),
 ]
 
@@ -97,9 +132,44 @@ def test_fuzz_cases_with_narrow_intervals_meet_the_50_digit_optimum(seed, level,
         exact = lexmp.solve(bounds, list(answers.values()))
         assert exact.certified
         for b, x in answers.items():
+            if seed == 2213006849:  # the rounded optimum misses level 4 by 1.15× the criterion
+                assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
+                continue
             got = lexmp.exact_residuals(bounds, x)
             assert F.first_wrong_level(got, exact.residuals) is None, b
         # The criterion can fail: with a row active at both bounds, the level is missed.
         monkeypatch.setattr(AS, "active_rows", both_sides_rule)
         x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == level
+
+
+def test_the_inward_step_trades_no_level_for_another():
+    """``scaled`` 2213006791 (beyond double precision: level 2's rows, norm 1.5e6 at
+    ‖ẏ‖ = 2.4e6, move by 8e-4 per unit in the last place; the 50-digit optimum rounded to
+    double misses it by 17× the criterion): the refinement lands on that rounded optimum, and
+    the last, inward step took level 2 from 1.7e-9 to 2.8e-9 for a met row of level 3 —
+    accepted when the levels were compared at their rows' rounding
+    (``hqp.refine._no_level_worse``). Now no level may be worse: every backend is no farther
+    than the rounded optimum."""
+    import hqp.refine
+
+    lexmp = pytest.importorskip("lexmp")
+    levels = F.case("scaled", 2213006791)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+        exact = lexmp.solve(bounds, list(answers.values()))
+        assert exact.certified
+        for b, x in answers.items():
+            assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
+        # The criterion can fail: with the guard of before, level 2 is farther.
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(
+                hqp.refine,
+                "_no_level_worse_anywhere",
+                lambda lv, x, c: hqp.refine._no_level_worse(lv, x, c, NUM),
+            )
+            x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert not no_farther_than_the_rounded_optimum(bounds, exact, x)
