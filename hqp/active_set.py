@@ -311,7 +311,9 @@ def _wrong_sign_row(p: LsiProblem, v, W, side, num, tol: float | None = None) ->
     return rows[0] if rows else None
 
 
-def _wrong_sign_rows(p: LsiProblem, v, W, side, num, tol: float | None) -> list[int]:
+def _wrong_sign_rows(
+    p: LsiProblem, v, W, side, num, tol: float | None, doubtful: bool = False
+) -> list[int]:
     if W.size == 0:
         return []
     d = _jacobi(p)
@@ -327,20 +329,27 @@ def _wrong_sign_rows(p: LsiProblem, v, W, side, num, tol: float | None) -> list[
         held_low = side[i] == p.lo[i]
         if (held_low and l_i < -tol) or (not held_low and l_i > tol):
             out.append(int(i))
+        elif doubtful and abs(l_i) <= _stationarity_tol(p, v, num, d):
+            out.append(int(i))  # a multiplier zero to round-off: its sign is not known
     return out
 
 
 def _profitable_release(p: LsiProblem, v, W, side, num) -> int | None:
     """A working row whose multiplier has the wrong sign *within* the stationarity tolerance,
-    and whose release lowers the objective by more than round-off (:func:`no_gain`), or None.
+    or is zero to it, and whose release lowers the objective by more than round-off
+    (:func:`no_gain`), or None.
 
     The multiplier test is normwise: when the objective weighs a slack 1e-8 of another, a wrong
     sign of the light one's multiplier hides in the heavy one's round-off, and the level stops
     1 % above its optimum (fuzz class ``scaled``). The objective itself is the exact judge: the
     row is released only when the working-set minimiser without it leaves the row's bound
-    inward and is significantly better.
+    inward and is significantly better. A multiplier within the tolerance of zero has no known
+    sign at all: a row held at its lower bound with a multiplier of 6e-18 (of a gradient of
+    4e-9, the round-off of the objective's other rows) was kept, while holding it at its upper
+    bound lowered the level by 22 % (fuzz ``scaled`` 2512007544: level 2 2.7e-7 for 2.1e-7,
+    every backend); so those rows are tried too.
     """
-    for i in _wrong_sign_rows(p, v, W, side, num, 0.0):
+    for i in _wrong_sign_rows(p, v, W, side, num, 0.0, doubtful=True):
         rest = W[W != i]
         target = _solve_on(p, rest, np.array([side[j] for j in rest]), v, num)
         inward = p.M[i] @ (target - v)

@@ -173,3 +173,34 @@ def test_the_inward_step_trades_no_level_for_another():
             )
             x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert not no_farther_than_the_rounded_optimum(bounds, exact, x)
+
+
+@pytest.mark.parametrize("seed", [2512007544, 5000144])
+def test_rows_whose_multiplier_is_zero_to_round_off_are_tried_for_release(seed, monkeypatch):
+    """``scaled`` 2512007544 (fresh seed 2512, every backend): a level-2 row held at its lower
+    bound with a multiplier of 6e-18 — zero to the round-off of a gradient 4e-9, its sign not
+    known — was kept; held at its upper bound instead, the level is 22 % lower (2.1e-7, the
+    50-digit optimum; hqp read 2.7e-7). Such rows are tried by the objective too
+    (hqp/active_set.py, ``_profitable_release``). ``scaled`` 5000144 (proxqp, level 3 0.6 %
+    high) was the same."""
+    lexmp = pytest.importorskip("lexmp")
+    levels = F.case("scaled", seed)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+        exact = lexmp.solve(bounds, list(answers.values()))
+        assert exact.certified
+        for b, x in answers.items():
+            assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+        # The criterion can fail: trying the wrong-signed rows only, a level is missed.
+        signed_only = AS._wrong_sign_rows
+        monkeypatch.setattr(
+            AS,
+            "_wrong_sign_rows",
+            lambda p, v, W, side, num, tol, doubtful=False: signed_only(p, v, W, side, num, tol),
+        )
+        backend = "quadprog" if seed == 2512007544 else "proxqp"
+        x = hqp.CascadeQP(backend).solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is not None
