@@ -140,8 +140,8 @@ def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> n
     """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
-    for _ in range(REFINEMENT_STEPS):
-        refined = _refine_once(levels, x, num)
+    for step in range(REFINEMENT_STEPS):
+        refined = _refine_once(levels, x, num, first=step == 0)
         if refined is x:
             break
         x = refined
@@ -214,8 +214,17 @@ def _no_level_worse_anywhere(levels: list[StackedLevel], x, candidate) -> bool:
     return True
 
 
-def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+def _refine_once(
+    levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, first: bool = True
+) -> np.ndarray:
     """One step of lexicographic iterative refinement (module docstring); ``x`` if refused.
+
+    ``first``: the first step, whose correction is within the last places of ẏ only if no
+    component moves by more than one unit in its own last place (:func:`_below_resolution`).
+    The next step corrects what that step's own rounding left, below ``n · eps · ‖ẏ‖`` by
+    construction, and is judged as such a correction (kept only where it makes a level better
+    before any is worse): applied unchecked because it moved a component 16 units, it took a
+    level from 3.9e-11 to 1.1e-10, for an optimum of 0 (fuzz ``scaled`` 2712008258 on osqp).
 
     A correction that leaves a met row holds that row at the bound it crossed and is computed
     again (an active-set step on the structure); a candidate reached that way is kept only if
@@ -224,7 +233,7 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
     for added in range(MAX_ADDED_HOLDS + 1):
         delta = _correction(s, x, num)
         candidate = x + delta
-        if _below_resolution(delta, x):
+        if _below_resolution(delta, x) if first else _below_normwise_resolution(delta, x):
             # A correction within the last places of ẏ only rounds it again: a row of norm 1e6
             # at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place, and such a correction
             # put a met row on the wrong side of its bound (``scaled`` 77000466). It is kept
@@ -260,6 +269,11 @@ def _below_resolution(delta: np.ndarray, x: np.ndarray) -> bool:
     the 50-digit optimum rounded to double, reads 5e-12 (fuzz ``scaled`` 2213006768 on osqp;
     2213006881 on osqp and daqp, 2412007270 on osqp alike)."""
     return bool(np.all(np.abs(delta) <= np.spacing(np.abs(x))))
+
+
+def _below_normwise_resolution(delta: np.ndarray, x: np.ndarray) -> bool:
+    """Is the correction below ``n · eps · ‖ẏ‖`` (what rounding ``ẏ`` can move, normwise)?"""
+    return not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x)
 
 
 def _correction(s: _Structure, x: np.ndarray, num: CascadeNumerics) -> np.ndarray:

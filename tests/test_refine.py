@@ -248,3 +248,24 @@ def test_corrections_beyond_one_unit_of_a_component_are_applied(seed, backend, l
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
+
+
+def test_the_second_refinement_step_is_judged_as_rounding(monkeypatch):
+    """``scaled`` 2712008258 on osqp (fresh seed 2712): the second refinement step moved a
+    component 16 units in its last place and took level 5 from 3.9e-11 to 1.1e-10 (optimum 0).
+    It corrects the first step's own rounding, below ``n · eps · ‖ẏ‖``, and is judged as such
+    a correction: kept only where it makes a level better before any is worse."""
+    lexmp = pytest.importorskip("lexmp")
+    if "osqp" not in BACKENDS:
+        pytest.skip("osqp not installed")
+    import hqp.refine
+
+    bounds = _bounds("scaled", 2712008258)
+    sol = _solve("scaled", 2712008258, "osqp")
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    # The criterion can fail: the componentwise resolution for every step misses level 5.
+    monkeypatch.setattr(hqp.refine, "_below_normwise_resolution", hqp.refine._below_resolution)
+    sol = _solve("scaled", 2712008258, "osqp")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 5
