@@ -130,18 +130,30 @@ def null_basis(M: np.ndarray, n: int, rank_tol: float) -> np.ndarray:
 
 
 def active_rows(p: LsiProblem, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows within ``tol`` (relative) of their lower / upper bound at ``v``."""
+    """Rows within ``tol`` (relative) of their lower / upper bound at ``v``.
+
+    A row is at one bound only, the nearer one, unless ``lo == up`` (an equality: both, any
+    sign). An interval narrower than the tolerance is within it of both bounds; taken as at
+    both, its multiplier could have either sign (the certificate no longer saw which side the
+    objective wants) and a polish held it at its lower bound wherever the answer was: a row of
+    norm 3.4e3 with an interval 1.7e-4 wide was moved from its upper bound, where hqp's active
+    set had put it, to its lower one, and the level below came out 1.9e-8 too high
+    (fuzz ``scaled`` 2213006653; docs/numerics.md §2 step 3)."""
     y = p.M @ v
     scale = tol * p.row_scale(v)
     with np.errstate(invalid="ignore"):  # inf − inf on absent sides: never active
-        at_lo = np.isfinite(p.lo) & (np.abs(y - p.lo) <= scale)
-        at_up = np.isfinite(p.up) & (np.abs(y - p.up) <= scale)
-    return at_lo, at_up
+        d_lo, d_up = np.abs(y - p.lo), np.abs(y - p.up)
+        at_lo = np.isfinite(p.lo) & (d_lo <= scale)
+        at_up = np.isfinite(p.up) & (d_up <= scale)
+    both = at_lo & at_up & (p.lo < p.up)
+    nearer_up = d_up < d_lo
+    return at_lo & ~(both & nearer_up), at_up & ~(both & ~nearer_up)
 
 
 def certify(p: LsiProblem, v: np.ndarray, num: CascadeNumerics, active_tol: float) -> bool:
     """KKT certificate of ``v``: feasible, and ``∇ = Σ λ_i m_i`` with ``λ ≥ 0`` on rows at their
-    lower bound and ``λ ≤ 0`` on rows at their upper bound (any sign when both).
+    lower bound and ``λ ≤ 0`` on rows at their upper bound (any sign on ``lo == up`` rows; a
+    narrower interval is at its nearer bound only, :func:`active_rows`).
 
     The stationarity test is made in Jacobi-scaled variables (each column of ``E`` of unit
     norm): a slack whose objective weight is 1e-12 of the largest still has its gradient
@@ -299,7 +311,9 @@ def _wrong_sign_row(p: LsiProblem, v, W, side, num, tol: float | None = None) ->
     return rows[0] if rows else None
 
 
-def _wrong_sign_rows(p: LsiProblem, v, W, side, num, tol: float | None) -> list[int]:
+def _wrong_sign_rows(
+    p: LsiProblem, v, W, side, num, tol: float | None, doubtful: bool = False
+) -> list[int]:
     if W.size == 0:
         return []
     d = _jacobi(p)
@@ -315,20 +329,27 @@ def _wrong_sign_rows(p: LsiProblem, v, W, side, num, tol: float | None) -> list[
         held_low = side[i] == p.lo[i]
         if (held_low and l_i < -tol) or (not held_low and l_i > tol):
             out.append(int(i))
+        elif doubtful and abs(l_i) <= _stationarity_tol(p, v, num, d):
+            out.append(int(i))  # a multiplier zero to round-off: its sign is not known
     return out
 
 
 def _profitable_release(p: LsiProblem, v, W, side, num) -> int | None:
     """A working row whose multiplier has the wrong sign *within* the stationarity tolerance,
-    and whose release lowers the objective by more than round-off (:func:`no_gain`), or None.
+    or is zero to it, and whose release lowers the objective by more than round-off
+    (:func:`no_gain`), or None.
 
     The multiplier test is normwise: when the objective weighs a slack 1e-8 of another, a wrong
     sign of the light one's multiplier hides in the heavy one's round-off, and the level stops
     1 % above its optimum (fuzz class ``scaled``). The objective itself is the exact judge: the
     row is released only when the working-set minimiser without it leaves the row's bound
-    inward and is significantly better.
+    inward and is significantly better. A multiplier within the tolerance of zero has no known
+    sign at all: a row held at its lower bound with a multiplier of 6e-18 (of a gradient of
+    4e-9, the round-off of the objective's other rows) was kept, while holding it at its upper
+    bound lowered the level by 22 % (fuzz ``scaled`` 2512007544: level 2 2.7e-7 for 2.1e-7,
+    every backend); so those rows are tried too.
     """
-    for i in _wrong_sign_rows(p, v, W, side, num, 0.0):
+    for i in _wrong_sign_rows(p, v, W, side, num, 0.0, doubtful=True):
         rest = W[W != i]
         target = _solve_on(p, rest, np.array([side[j] for j in rest]), v, num)
         inward = p.M[i] @ (target - v)

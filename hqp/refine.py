@@ -27,7 +27,13 @@ import numpy as np
 
 from .active_set import graded_lstsq, row_norms
 from .hierarchy import StackedLevel
-from .numerics import INWARD_ROUNDINGS, MAX_ADDED_HOLDS, CascadeNumerics, numerical_rank
+from .numerics import (
+    INWARD_ROUNDINGS,
+    LAST_PLACE_FRACTION,
+    MAX_ADDED_HOLDS,
+    CascadeNumerics,
+    numerical_rank,
+)
 from .tasks import interval_residual
 
 _SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting of a double into two 26-bit halves
@@ -79,7 +85,14 @@ class _Structure:
         near = num.feasibility_tol * scale * norms
         with np.errstate(invalid="ignore"):
             at_lo = ineq & ~slack & (np.abs(y - lo) <= near)
-            at_up = ineq & ~slack & (np.abs(y - up) <= near) & ~at_lo
+            at_up = ineq & ~slack & (np.abs(y - up) <= near)
+            # An interval narrower than ``near`` is within it of both bounds: the row is held
+            # at the nearer one, as hqp.active_set.active_rows. At its lower bound whatever the
+            # answer, a row of norm 1e6 with an interval 1.9e-6 wide (unit) that the cascade
+            # had put at its upper bound, the 50-digit optimum's, was moved across the interval
+            # by the correction (fuzz ``scaled`` 2213006791).
+            at_up &= ~at_lo | (np.abs(y - up) < np.abs(y - lo))
+            at_lo &= ~at_up
         target = np.where(eq, lo, np.where(w < 0, lo, up))
         ls = eq | slack
         self.ls = [
@@ -127,8 +140,8 @@ def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> n
     """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
-    for _ in range(REFINEMENT_STEPS):
-        refined = _refine_once(levels, x, num)
+    for step in range(REFINEMENT_STEPS):
+        refined = _refine_once(levels, x, num, first=step == 0)
         if refined is x:
             break
         x = refined
@@ -143,8 +156,10 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
     left outside its bound by two of them, its level reads ‖w‖² = 5e-10 where the optimum is
     0 (fuzz ``scaled`` 2026006824, 4242012739) — a correction below the resolution of ``ẏ``,
     which the refinement does not apply. Here the rows held are aimed ``INWARD_ROUNDINGS``
-    roundings inside their bound; the result is kept only if no met row is farther out than
-    before, one is nearer, and no level is worse (exact residuals)."""
+    roundings inside their bound, and so is every met row the step then pushes out (at most
+    ``MAX_ADDED_HOLDS`` more, one round each); the result is kept only if no met row is
+    farther out than before, one is nearer, and no level is worse (exact residuals, each
+    level on its own: :func:`_no_level_worse_anywhere`)."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
     s = _Structure(levels, x, num)
@@ -156,17 +171,60 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
     if not np.any(out != 0):
         return x
     margin = INWARD_ROUNDINGS * np.finfo(float).eps * (np.abs(J) @ np.abs(x))
-    for k in np.flatnonzero(out != 0):
+    aimed = out != 0
+    for k in np.flatnonzero(aimed):
         s.hold(int(k), bool(out[k] > 0), float(margin[k]))
-    candidate = x + _correction(s, x, num)
-    after = interval_residual(exact_residuals(J, candidate, zero), lo, up)
-    if np.any(np.abs(after) > np.abs(out)) or not np.abs(after).sum() < np.abs(out).sum():
+    for _ in range(MAX_ADDED_HOLDS + 1):
+        candidate = x + _correction(s, x, num)
+        after = interval_residual(exact_residuals(J, candidate, zero), lo, up)
+        pushed = np.abs(after) > np.abs(out)
+        if not pushed.any():
+            break
+        # A met row the step pushes out (by round-off: 4e-14 while it brought a row of norm
+        # 3.2e6 in from 1.5e-5, fuzz ``scaled`` 2213006725) is aimed inside too, and the step
+        # computed again, as the rows a refinement step crosses (_refine_once).
+        if (pushed & aimed).any():
+            return x
+        for k in np.flatnonzero(pushed):
+            s.hold(int(k), bool(after[k] > 0), float(margin[k]))
+        aimed |= pushed
+    else:
         return x
-    return candidate if _no_level_worse(levels, x, candidate, num) else x
+    if not np.abs(after).sum() < np.abs(out).sum():
+        return x
+    return candidate if _no_level_worse_anywhere(levels, x, candidate) else x
 
 
-def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+def _no_level_worse_anywhere(levels: list[StackedLevel], x, candidate) -> bool:
+    """Is no level of ``candidate`` worse than at ``x`` by more than the band of
+    :func:`_lex_compare` (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``; exact residuals)?
+
+    The last, inward step only moves ``ẏ`` in its last places to put met rows inside: it
+    must not trade one level for another there. Judged lexicographically at the rounding of
+    each level (:func:`_no_level_worse`), it took level 2 from 2e-11 to 5.3e-10 for a level
+    3 row (fuzz ``scaled`` 2213006724), and from 1.7e-9 to 2.8e-9 (2213006791), both levels
+    within ``(n · eps · ‖J_k‖ · ‖ẏ‖)²`` of their rows' rounding."""
+    for level in levels:
+        zero = np.zeros(level.J.shape[0])
+        w_x = interval_residual(exact_residuals(level.J, x, zero), level.lower, level.upper)
+        w_c = interval_residual(exact_residuals(level.J, candidate, zero), level.lower, level.upper)
+        band = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(x))
+        if float(w_c @ w_c) > float(w_x @ w_x) + band * band:
+            return False
+    return True
+
+
+def _refine_once(
+    levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, first: bool = True
+) -> np.ndarray:
     """One step of lexicographic iterative refinement (module docstring); ``x`` if refused.
+
+    ``first``: the first step, whose correction is within the last places of ẏ only if no
+    component moves by more than one unit in its own last place (:func:`_below_resolution`).
+    The next step corrects what that step's own rounding left, below ``n · eps · ‖ẏ‖`` by
+    construction, and is judged as such a correction (kept only where it makes a level better
+    before any is worse): applied unchecked because it moved a component 16 units, it took a
+    level from 3.9e-11 to 1.1e-10, for an optimum of 0 (fuzz ``scaled`` 2712008258 on osqp).
 
     A correction that leaves a met row holds that row at the bound it crossed and is computed
     again (an active-set step on the structure); a candidate reached that way is kept only if
@@ -175,7 +233,7 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
     for added in range(MAX_ADDED_HOLDS + 1):
         delta = _correction(s, x, num)
         candidate = x + delta
-        if not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x):
+        if _below_resolution(delta, x) if first else _below_normwise_resolution(delta, x):
             # A correction within the last places of ẏ only rounds it again: a row of norm 1e6
             # at ‖ẏ‖ = 4e5 moves by 1e-4 per unit of the last place, and such a correction
             # put a met row on the wrong side of its bound (``scaled`` 77000466). It is kept
@@ -198,6 +256,24 @@ def _refine_once(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics
             return x  # a held row the correction does not meet: the structure is not the answer's
         s.hold(*crossed)
     return x
+
+
+def _below_resolution(delta: np.ndarray, x: np.ndarray) -> bool:
+    """Does the correction move no component of ``ẏ`` by more than one unit in its last place
+    (``np.spacing``)? Such a correction only rounds ``ẏ`` again.
+
+    Componentwise, not normwise: ``n · eps · ‖ẏ‖`` took a correction that moved a component 39
+    units in its last place (one 1e3 times smaller than ‖ẏ‖) for rounding, and the correction
+    was judged by the guard of sub-resolution ones, which a level at 2e-23 → 4e-23 (half a unit
+    of its rows' last place either way) refused: level 2 stayed at 2.5e-10 where the correction,
+    the 50-digit optimum rounded to double, reads 5e-12 (fuzz ``scaled`` 2213006768 on osqp;
+    2213006881 on osqp and daqp, 2412007270 on osqp alike)."""
+    return bool(np.all(np.abs(delta) <= np.spacing(np.abs(x))))
+
+
+def _below_normwise_resolution(delta: np.ndarray, x: np.ndarray) -> bool:
+    """Is the correction below ``n · eps · ‖ẏ‖`` (what rounding ``ẏ`` can move, normwise)?"""
+    return not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x)
 
 
 def _correction(s: _Structure, x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
@@ -254,15 +330,16 @@ def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
 
 def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
     """−1 if ``a`` is lexicographically better than ``b`` (per-level ‖w_k‖², exact residuals),
-    +1 if worse, 0 if no level differs by more than 1e-2 of one unit in the last place of the
-    level's rows (``(1e-2 · eps · ‖J_k‖ · ‖ẏ‖)²``): below that a difference is the rounding of
+    +1 if worse, 0 if no level differs by more than ``LAST_PLACE_FRACTION`` (1e-2) of one
+    unit in the last place of the level's rows (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``):
+    below that a difference is the rounding of
     ``ẏ`` itself, and must not decide before a real difference at a lower level."""
     for level in levels:
         zero = np.zeros(level.J.shape[0])
         w_a = interval_residual(exact_residuals(level.J, a, zero), level.lower, level.upper)
         w_b = interval_residual(exact_residuals(level.J, b, zero), level.lower, level.upper)
         fa, fb = float(w_a @ w_a), float(w_b @ w_b)
-        ulp = 1e-2 * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(b))
+        ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(b))
         if abs(fa - fb) > ulp * ulp:
             return -1 if fa < fb else 1
     return 0

@@ -14,8 +14,10 @@ import fuzz_cases as F
 import lexref
 import numpy as np
 import pytest
+from test_narrow_intervals import both_sides_rule
 
 import hqp
+import hqp.active_set
 import hqp.cascade
 from hqp.backends import PREFERRED_BACKENDS
 from hqp.refine import exact_residuals
@@ -32,6 +34,12 @@ def _solve(name, seed, backend="quadprog"):
 def _bounds(name, seed):
     levels = F.case(name, seed)
     return F.to_bounds(levels, F.n_vars(levels))
+
+
+def _normwise_resolution(delta, x):
+    """The rule before 2026-12-24: a correction below ``n · eps · ‖ẏ‖`` is within the last
+    places of ẏ (hqp.refine._below_resolution is componentwise)."""
+    return not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x)
 
 
 def test_exact_residuals_are_correctly_rounded():
@@ -115,10 +123,13 @@ def test_refinement_holds_the_rows_its_correction_would_cross(seed, level, monke
     assert exact.certified
     sol = _solve("scaled", seed, "quadprog")
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
-    # The criterion can fail: without the added holds the refinement is refused.
+    # The criterion can fail: without the added holds the refinement is refused (once a narrow
+    # interval is taken as active at both bounds too: with the nearer-bound rule the level QPs
+    # already end on the optimum's structure here, docs/numerics.md §6, 2026-12-24).
     import hqp.refine
 
     monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
+    monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
     sol = _solve("scaled", seed, "quadprog")
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
 
@@ -137,16 +148,22 @@ def test_met_rows_left_outside_by_round_off_are_met_exactly(seed, backend, monke
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
     # The criterion can fail: without that last step (and without the sub-resolution
-    # corrections, which reach some of these rows too) level 0 is missed.
+    # corrections, which reach some of these rows too) level 0 is missed — once a narrow
+    # interval is taken as active at both bounds and the resolution of ẏ is normwise, as
+    # before 2026-12-24 (with those two rules the case is met without them, numerics.md §6).
     import hqp.refine
 
+    monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
     monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 0
 
 
-@pytest.mark.parametrize("seed, level", [(2026006082, 2), (2026006447, 0), (2026006602, 0)])
+# 2026006082: level 4 on this machine (numpy 2.4.6, scipy 1.17.1, OpenBLAS), the merged code of
+# 2026-12-22 too (its level 2 is 5.2e-11 there, inside the criterion); 2 where it was found.
+@pytest.mark.parametrize("seed, level", [(2026006082, 4), (2026006447, 0), (2026006602, 0)])
 def test_corrections_within_the_last_places_are_kept_where_they_make_a_level_better(
     seed, level, monkeypatch
 ):
@@ -165,5 +182,90 @@ def test_corrections_within_the_last_places_are_kept_where_they_make_a_level_bet
 
     monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
     monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    # (and the normwise resolution of before: componentwise, these corrections are not
+    # within the last places of ẏ, and are applied without the guard)
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     sol = _solve("scaled", seed)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
+
+
+def test_met_rows_the_inward_step_pushes_out_are_aimed_inside_too(monkeypatch):
+    """``scaled`` 2213006725 on osqp (fresh seed 2213): a level-3 row of norm 3.2e6, its
+    interval 1.6e-7 wide, left 4.6e-12 (unit; 1.5 units in the last place of ẏ) outside its
+    upper bound — level 3 read ‖w‖² = 2.1e-10 for an optimum of 0. Aimed inside, the step
+    pushed another met row out by 4e-14 and was refused; that row is now aimed inside too
+    (docs/numerics.md §2 step 10), and every level meets the 50-digit optimum."""
+    lexmp = pytest.importorskip("lexmp")
+    if "osqp" not in BACKENDS:
+        pytest.skip("osqp not installed")
+    bounds = _bounds("scaled", 2213006725)
+    sol = _solve("scaled", 2213006725, "osqp")
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    # The criterion can fail: with no row added to the aimed ones, level 3 is missed (with the
+    # normwise resolution of ẏ: the componentwise one applies the refinement's own correction
+    # here before the last step, and that meets level 3 too).
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
+    sol = _solve("scaled", 2213006725, "osqp")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 3
+
+
+def test_the_resolution_of_the_answer_is_componentwise():
+    """A correction is within the last places of ẏ when no component moves by more than one
+    unit in its own last place; 39 units of a component 1e3 times smaller than ‖ẏ‖ are a real
+    correction, though far below ``n · eps · ‖ẏ‖``."""
+    from hqp.refine import _below_resolution
+
+    x = np.array([1e5, 1e2, 0.0])
+    assert _below_resolution(np.spacing(x) * [1, -1, 0], x)
+    assert _below_resolution(np.zeros(3), x)
+    step = np.array([0.0, 39 * np.spacing(1e2), 0.0])
+    assert not _below_resolution(step, x)
+    assert not _below_resolution(np.array([0.0, 0.0, 1e-300]), x)  # a component at 0 moves
+    assert _normwise_resolution(step, x)  # the criterion can fail: normwise, it is "rounding"
+
+
+@pytest.mark.parametrize("seed, backend, level", [(2213006768, "osqp", 2), (2412007270, "osqp", 5)])
+def test_corrections_beyond_one_unit_of_a_component_are_applied(seed, backend, level, monkeypatch):
+    """Fresh seeds 2213 and 2412 on osqp: the refinement's correction, the 50-digit optimum
+    rounded to double (to the bit on 2213006768), moved components by up to 39 units in their
+    last place — below ``n · eps · ‖ẏ‖``, so it was judged as rounding and refused for a level
+    at 2e-23 → 4e-23; level 2 stayed at 2.5e-10 (optimum 0, rounded optimum 5e-12)."""
+    lexmp = pytest.importorskip("lexmp")
+    if backend not in BACKENDS:
+        pytest.skip(f"{backend} not installed")
+    bounds = _bounds("scaled", seed)
+    sol = _solve("scaled", seed, backend)
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    import hqp.refine  # the criterion can fail: with the normwise resolution, level is missed
+
+    monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
+    sol = _solve("scaled", seed, backend)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
+
+
+def test_the_second_refinement_step_is_judged_as_rounding(monkeypatch):
+    """``scaled`` 2712008258 on osqp (fresh seed 2712): the second refinement step moved a
+    component 16 units in its last place and took level 5 from 3.9e-11 to 1.1e-10 (optimum 0).
+    It corrects the first step's own rounding, below ``n · eps · ‖ẏ‖``, and is judged as such
+    a correction: kept only where it makes a level better before any is worse."""
+    lexmp = pytest.importorskip("lexmp")
+    if "osqp" not in BACKENDS:
+        pytest.skip("osqp not installed")
+    import hqp.refine
+
+    bounds = _bounds("scaled", 2712008258)
+    sol = _solve("scaled", 2712008258, "osqp")
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    # The criterion can fail: the componentwise resolution for every step misses level 5.
+    monkeypatch.setattr(hqp.refine, "_below_normwise_resolution", hqp.refine._below_resolution)
+    sol = _solve("scaled", 2712008258, "osqp")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 5
