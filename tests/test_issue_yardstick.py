@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-
 from hqp.bench import issue_yardstick
 from hqp.scenarios import spec
 
