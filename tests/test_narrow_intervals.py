@@ -12,8 +12,6 @@ nearer bound only (``lo == up`` rows at both: an equality, any sign).
 
 from __future__ import annotations
 
-import warnings
-
 import fuzz_cases as F
 import numpy as np
 import pytest
@@ -105,6 +103,19 @@ def no_farther_than_the_rounded_optimum(bounds, exact, x) -> bool:
     return k > k_r or abs(got[k] - want[k]) <= abs(rounded[k] - want[k])
 
 
+def _solved(seed: int):
+    """``scaled`` case ``seed``: the 50-digit module, its bounds and tasks, every backend's
+    answer and the certified 50-digit optimum."""
+    lexmp = pytest.importorskip("lexmp")
+    levels = F.case("scaled", seed)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+    exact = lexmp.solve(bounds, list(answers.values()))
+    assert exact.certified
+    return lexmp, bounds, tasks, answers, exact
+
+
 # (seed, first level wrong on quadprog with the rule before): a row of norm 3.4e3, 3.7e3, 1.5e5,
 # 1.7e6, 3.4e5 and 7.5e4 with an interval 1.7e-4, 5e-4, 3.6e-7, 1.4e-6, … and 2.6e-5 wide
 # (unit), held at the bound the 50-digit optimum does not hold.
@@ -119,30 +130,24 @@ CASES = [
 
 
 @pytest.mark.parametrize("seed, level", CASES)
+@pytest.mark.filterwarnings("ignore")
 def test_fuzz_cases_with_narrow_intervals_meet_the_50_digit_optimum(seed, level, monkeypatch):
     """Every backend meets the certified 50-digit optimum on every level (the answer evaluated
     exactly); with the rule before, quadprog misses it at ``level``."""
-    lexmp = pytest.importorskip("lexmp")
-    levels = F.case("scaled", seed)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    tasks = F.to_hqp(levels)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
-        exact = lexmp.solve(bounds, list(answers.values()))
-        assert exact.certified
-        for b, x in answers.items():
-            if seed == 2213006849:  # the rounded optimum misses level 4 by 1.15× the criterion
-                assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
-                continue
-            got = lexmp.exact_residuals(bounds, x)
-            assert F.first_wrong_level(got, exact.residuals) is None, b
-        # The criterion can fail: with a row active at both bounds, the level is missed.
-        monkeypatch.setattr(AS, "active_rows", both_sides_rule)
-        x = hqp.CascadeQP("quadprog").solve(tasks).x
+    lexmp, bounds, tasks, answers, exact = _solved(seed)
+    for b, x in answers.items():
+        if seed == 2213006849:  # the rounded optimum misses level 4 by 1.15× the criterion
+            assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
+            continue
+        got = lexmp.exact_residuals(bounds, x)
+        assert F.first_wrong_level(got, exact.residuals) is None, b
+    # The criterion can fail: with a row active at both bounds, the level is missed.
+    monkeypatch.setattr(AS, "active_rows", both_sides_rule)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == level
 
 
+@pytest.mark.filterwarnings("ignore")
 def test_the_inward_step_trades_no_level_for_another():
     """``scaled`` 2213006791 (beyond double precision: level 2's rows, norm 1.5e6 at
     ‖ẏ‖ = 2.4e6, move by 8e-4 per unit in the last place; the 50-digit optimum rounded to
@@ -153,29 +158,22 @@ def test_the_inward_step_trades_no_level_for_another():
     than the rounded optimum."""
     import hqp.refine
 
-    lexmp = pytest.importorskip("lexmp")
-    levels = F.case("scaled", 2213006791)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    tasks = F.to_hqp(levels)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
-        exact = lexmp.solve(bounds, list(answers.values()))
-        assert exact.certified
-        for b, x in answers.items():
-            assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
-        # The criterion can fail: with the guard of before, level 2 is farther.
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(
-                hqp.refine,
-                "_no_level_worse_anywhere",
-                lambda lv, x, c: hqp.refine._no_level_worse(lv, x, c, NUM),
-            )
-            x = hqp.CascadeQP("quadprog").solve(tasks).x
+    lexmp, bounds, tasks, answers, exact = _solved(2213006791)
+    for b, x in answers.items():
+        assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
+    # The criterion can fail: with the guard of before, level 2 is farther.
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(
+            hqp.refine,
+            "_no_level_worse_anywhere",
+            lambda lv, x, c: hqp.refine._no_level_worse(lv, x, c, NUM),
+        )
+        x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert not no_farther_than_the_rounded_optimum(bounds, exact, x)
 
 
 @pytest.mark.parametrize("seed", [2512007544, 5000144])
+@pytest.mark.filterwarnings("ignore")
 def test_rows_whose_multiplier_is_zero_to_round_off_are_tried_for_release(seed, monkeypatch):
     """``scaled`` 2512007544 (fresh seed 2512, every backend): a level-2 row held at its lower
     bound with a multiplier of 6e-18 — zero to the round-off of a gradient 4e-9, its sign not
@@ -183,24 +181,16 @@ def test_rows_whose_multiplier_is_zero_to_round_off_are_tried_for_release(seed, 
     50-digit optimum; hqp read 2.7e-7). Such rows are tried by the objective too
     (hqp/active_set.py, ``_profitable_release``). ``scaled`` 5000144 (proxqp, level 3 0.6 %
     high) was the same."""
-    lexmp = pytest.importorskip("lexmp")
-    levels = F.case("scaled", seed)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    tasks = F.to_hqp(levels)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
-        exact = lexmp.solve(bounds, list(answers.values()))
-        assert exact.certified
-        for b, x in answers.items():
-            assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
-        # The criterion can fail: trying the wrong-signed rows only, a level is missed.
-        signed_only = AS._wrong_sign_rows
-        monkeypatch.setattr(
-            AS,
-            "_wrong_sign_rows",
-            lambda p, v, W, side, num, tol, doubtful=False: signed_only(p, v, W, side, num, tol),
-        )
-        backend = "quadprog" if seed == 2512007544 else "proxqp"
-        x = hqp.CascadeQP(backend).solve(tasks).x
+    lexmp, bounds, tasks, answers, exact = _solved(seed)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: trying the wrong-signed rows only, a level is missed.
+    signed_only = AS._wrong_sign_rows
+    monkeypatch.setattr(
+        AS,
+        "_wrong_sign_rows",
+        lambda p, v, W, side, num, tol, doubtful=False: signed_only(p, v, W, side, num, tol),
+    )
+    backend = "quadprog" if seed == 2512007544 else "proxqp"
+    x = hqp.CascadeQP(backend).solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is not None
