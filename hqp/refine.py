@@ -68,7 +68,7 @@ class _Structure:
     """The cascade's answer read as a lexicographic equality problem (every level's rows
     classified at once, then split by level)."""
 
-    def __init__(self, levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics):
+    def __init__(self, levels: list[StackedLevel], x, num: CascadeNumerics, outside_as_slack=False):
         J = np.vstack([level.J for level in levels])
         lo = np.concatenate([level.lower for level in levels])
         up = np.concatenate([level.upper for level in levels])
@@ -82,6 +82,10 @@ class _Structure:
         y = J @ x
         w = interval_residual(y, lo, up) / np.where(use, norms, 1.0)
         slack = ineq & (np.abs(w) > num.active_tol * scale)
+        if outside_as_slack:  # rows outside beyond their own rounding eps·|J_i|·|ẏ| (exact)
+            w_x = interval_residual(exact_residuals(J, x, np.zeros(J.shape[0])), lo, up)
+            slack |= ineq & (np.abs(w_x) > np.finfo(float).eps * (np.abs(J) @ np.abs(x)))
+            w = np.where(w_x != 0, w_x, w)  # the side of their target: exact (only its sign)
         near = num.feasibility_tol * scale * norms
         with np.errstate(invalid="ignore"):
             at_lo = ineq & ~slack & (np.abs(y - lo) <= near)
@@ -137,18 +141,38 @@ REFINEMENT_STEPS = 2
 
 
 def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
-    """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement."""
+    """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement.
+
+    Held rows left outside beyond their own rounding are read as slack rows too, and the
+    lexicographically better result kept (docs/numerics.md §2 step 10; ``scaled`` 1224003697:
+    a row the optimum leaves 0.116 outside, held, made every correction 1.1e6 long)."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
+    refined = _refine_with(levels, x, num, outside_as_slack=False)
+    if not _reads_differently(levels, x, num):
+        return refined
+    other = _refine_with(levels, x, num, outside_as_slack=True)
+    return other if _lex_compare(levels, other, refined) < 0 else refined
+
+
+def _refine_with(levels, x: np.ndarray, num: CascadeNumerics, outside_as_slack: bool):
     for step in range(REFINEMENT_STEPS):
-        refined = _refine_once(levels, x, num, first=step == 0)
+        refined = _refine_once(levels, x, num, first=step == 0, outside_as_slack=outside_as_slack)
         if refined is x:
             break
         x = refined
-    return _onto_met_rows(levels, x, num)
+    return _onto_met_rows(levels, x, num, outside_as_slack)
 
 
-def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+def _reads_differently(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> bool:
+    """Does reading rows outside beyond their rounding as slack rows change the structure?"""
+    held = _Structure(levels, x, num)._held
+    return bool((held & ~_Structure(levels, x, num, outside_as_slack=True)._held).any())
+
+
+def _onto_met_rows(
+    levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, outside_as_slack: bool = False
+) -> np.ndarray:
     """``x`` moved by a few units in its last places so that every met row it leaves by
     round-off (exact residuals) is met exactly, or ``x`` if that does not succeed.
 
@@ -162,7 +186,7 @@ def _onto_met_rows(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumeri
     level on its own: :func:`_no_level_worse_anywhere`)."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
-    s = _Structure(levels, x, num)
+    s = _Structure(levels, x, num, outside_as_slack)
     J, lo, up = s.met
     if J.shape[0] == 0:
         return x
@@ -215,7 +239,7 @@ def _no_level_worse_anywhere(levels: list[StackedLevel], x, candidate) -> bool:
 
 
 def _refine_once(
-    levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, first: bool = True
+    levels: list[StackedLevel], x, num: CascadeNumerics, first=True, outside_as_slack=False
 ) -> np.ndarray:
     """One step of lexicographic iterative refinement (module docstring); ``x`` if refused.
 
@@ -229,7 +253,7 @@ def _refine_once(
     A correction that leaves a met row holds that row at the bound it crossed and is computed
     again (an active-set step on the structure); a candidate reached that way is kept only if
     no level is worse than at ``x`` (exact residuals, lexicographically)."""
-    s = _Structure(levels, x, num)
+    s = _Structure(levels, x, num, outside_as_slack)
     for added in range(MAX_ADDED_HOLDS + 1):
         delta = _correction(s, x, num)
         candidate = x + delta

@@ -155,7 +155,7 @@ def test_met_rows_left_outside_by_round_off_are_met_exactly(seed, backend, monke
 
     monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
-    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num, *_: x)
     monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 0
@@ -181,7 +181,7 @@ def test_corrections_within_the_last_places_are_kept_where_they_make_a_level_bet
     import hqp.refine
 
     monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
-    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num: x)
+    monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num, *_: x)
     # (and the normwise resolution of before: componentwise, these corrections are not
     # within the last places of ẏ, and are applied without the guard)
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
@@ -210,6 +210,9 @@ def test_met_rows_the_inward_step_pushes_out_are_aimed_inside_too(monkeypatch):
 
     monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
+    # and with the structure read as before 1224003697 (rows outside beyond their rounding
+    # held), which also meets level 3 here
+    monkeypatch.setattr(hqp.refine, "_reads_differently", lambda *a: False)
     sol = _solve("scaled", 2213006725, "osqp")
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 3
 
@@ -269,3 +272,42 @@ def test_the_second_refinement_step_is_judged_as_rounding(monkeypatch):
     monkeypatch.setattr(hqp.refine, "_below_normwise_resolution", hqp.refine._below_resolution)
     sol = _solve("scaled", 2712008258, "osqp")
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 5
+
+
+def test_rows_left_outside_beyond_their_rounding_are_read_as_slack_rows(monkeypatch):
+    """``scaled`` 1224003697 (fresh seed 1224; judged by the 50-digit solve alone): a level-6
+    row of norm 3.9e5 that the optimum leaves 0.116 outside its bound (1.6e3 units of its own
+    rounding, 3e-7 as a unit row at ‖ẏ‖ = 1.2e6 — below the held test's 1.2e-6) was read as
+    held, the correction of that infeasible level moved ẏ by 1.1e6, and every refinement was
+    refused: a level-4 row of norm 4.1e6 left 2.2e-4 outside (0.3 of its rounding) kept level
+    4 at 4.8e-8 (daqp) and 2.1e-9 (proxqp) for an optimum of 0. Read as a slack row too
+    (hqp/refine.py, ``refine``), every backend lands on the 50-digit optimum rounded to double.
+    The structure of a one-row level shows the rule; the case on every backend shows its use."""
+    import hqp.refine as R
+    from hqp.hierarchy import stack
+    from hqp.numerics import DEFAULT_NUMERICS as NUM
+
+    lexmp = pytest.importorskip("lexmp")
+    row = hqp.Inequality(np.array([[1.0, 1.0]]), np.full(1, 1e6), np.full(1, np.inf))
+    level = stack([row], 2)
+    x = np.array([-1e-7, 1e6])  # 1e-7 outside: below 1e-12 · ‖ẏ‖, beyond eps · |J|·|ẏ| = 2e-10
+    assert R._Structure([level], x, NUM).h.tolist() == [1e6]  # held, as before
+    read = R._Structure([level], x, NUM, outside_as_slack=True)
+    assert read.H.shape[0] == 0 and read.ls[0][0].shape[0] == 1  # a slack row at its bound
+    x[0] = -1e-11  # outside by less than its rounding: held either way
+    assert R._Structure([level], x, NUM, outside_as_slack=True).h.tolist() == [1e6]
+
+    levels = F.case("scaled", 1224003697)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+        exact = lexmp.solve(bounds, list(answers.values()))
+        assert exact.certified
+        for b, x in answers.items():
+            assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+        # The criterion can fail: with the structure read as before, level 4 is missed.
+        monkeypatch.setattr(R, "_reads_differently", lambda *a: False)
+        x = hqp.CascadeQP("daqp" if "daqp" in BACKENDS else "proxqp").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 4
