@@ -229,11 +229,8 @@ def _no_level_worse_anywhere(levels: list[StackedLevel], x, candidate) -> bool:
     3 row (fuzz ``scaled`` 2213006724), and from 1.7e-9 to 2.8e-9 (2213006791), both levels
     within ``(n · eps · ‖J_k‖ · ‖ẏ‖)²`` of their rows' rounding."""
     for level in levels:
-        zero = np.zeros(level.J.shape[0])
-        w_x = interval_residual(exact_residuals(level.J, x, zero), level.lower, level.upper)
-        w_c = interval_residual(exact_residuals(level.J, candidate, zero), level.lower, level.upper)
         band = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(x))
-        if float(w_c @ w_c) > float(w_x @ w_x) + band * band:
+        if _level_value(level, candidate) > _level_value(level, x) + band * band:
             return False
     return True
 
@@ -352,6 +349,13 @@ def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
     return int(out[k]), bool(above[k])
 
 
+def _level_value(level: StackedLevel, x: np.ndarray) -> float:
+    """The level's ``‖w_k‖²`` at ``x``, its residuals evaluated exactly (exact_residuals)."""
+    r = exact_residuals(level.J, x, np.zeros(level.J.shape[0]))
+    w = interval_residual(r, level.lower, level.upper)
+    return float(w @ w)
+
+
 def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
     """−1 if ``a`` is lexicographically better than ``b`` (per-level ‖w_k‖², exact residuals),
     +1 if worse, 0 if no level differs by more than ``LAST_PLACE_FRACTION`` (1e-2) of one
@@ -359,10 +363,7 @@ def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> in
     below that a difference is the rounding of
     ``ẏ`` itself, and must not decide before a real difference at a lower level."""
     for level in levels:
-        zero = np.zeros(level.J.shape[0])
-        w_a = interval_residual(exact_residuals(level.J, a, zero), level.lower, level.upper)
-        w_b = interval_residual(exact_residuals(level.J, b, zero), level.lower, level.upper)
-        fa, fb = float(w_a @ w_a), float(w_b @ w_b)
+        fa, fb = _level_value(level, a), _level_value(level, b)
         ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(b))
         if abs(fa - fb) > ulp * ulp:
             return -1 if fa < fb else 1
@@ -377,10 +378,7 @@ def _no_level_worse(levels: list[StackedLevel], x, candidate, num: CascadeNumeri
     """Is ``candidate`` lexicographically no worse than ``x`` (per-level ‖w_k‖², exact
     residuals; a level better beyond round-off decides for it, one worse decides against)?"""
     for level in levels:
-        zero = np.zeros(level.J.shape[0])
-        w_x = interval_residual(exact_residuals(level.J, x, zero), level.lower, level.upper)
-        w_c = interval_residual(exact_residuals(level.J, candidate, zero), level.lower, level.upper)
-        a, b = float(w_c @ w_c), float(w_x @ w_x)
+        a, b = _level_value(level, candidate), _level_value(level, x)
         # round-off: relative, and that of representing ẏ (a level at 0 reads 1e-31 or 1e-33)
         resolution = x.size * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(x))
         slack = num.lstsq_rcond * max(a, b) + resolution**2
