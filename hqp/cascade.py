@@ -44,6 +44,7 @@ from .backends import (
 from .cascade_run import _Run
 from .errors import BackendError, ConfigurationError
 from .hierarchy import Level
+from .last_place import search_last_places
 from .numerics import DEFAULT_NUMERICS, CascadeNumerics
 from .refine import refine
 from .solution import Solution
@@ -165,7 +166,10 @@ class CascadeQP:
         run.minimise_norm(len(stacked) + 1)
         # Exact residuals, one more solve of the answer's own structure (docs/numerics.md §2
         # step 10); a damped level is not a least-squares optimum, so nothing to refine there.
-        x = run.x if self.damping > 0 else refine(stacked, run.x, self.numerics)
+        # Then the doubles next to it, where the rounding of ẏ is visible (hqp.last_place).
+        x = run.x
+        if self.damping == 0:
+            x = search_last_places(stacked, refine(stacked, x, self.numerics))
         return Solution(
             x=x,
             slacks=[s.residual(x) for s in stacked],

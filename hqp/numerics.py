@@ -111,3 +111,23 @@ MAX_ADDED_HOLDS = 4
 #: at a lower level. A level 1.2e-9 above its optimum of 0 on rows of norm 1.9e6 at ‖ẏ‖ = 1.6e5
 #: is a quarter of one such unit squared, and real (fuzz ``scaled`` 2026006082).
 LAST_PLACE_FRACTION = 1e-2
+
+#: The exactness criterion hqp is held to (issue #8, tests/fuzz_cases.py has its own copy, the
+#: judge's): a level's ‖w_k‖² within ``EXACT_RTOL`` relative or ``EXACT_ATOL`` absolute of the
+#: level's optimum.
+EXACT_RTOL = 1e-8
+EXACT_ATOL = 1e-10
+
+#: Fraction of that criterion under which the refinement's lexicographic comparison of two
+#: candidates (:func:`hqp.refine._lex_compare`) takes a level's two values as equal, so that a
+#: lower level decides. Rows of norm 3e5 and 4.3e6 at ‖ẏ‖ = 1.4e5 (levels 0 and 1) move by
+#: 6e-6 and 6.4e-5 per unit in the last place: a second refinement step took level 0 from
+#: 5.6e-13 to 1.2e-13, which no criterion sees, and level 1 from 3.9e-11 to 1.25e-10, past it
+#: (optimum 0 for both; fuzz ``scaled`` 1226004268). A tenth: a level can get worse by at most
+#: that much per comparison, and the refinement makes at most three.
+TIE_FRACTION = 0.1
+
+#: Sweeps of the search among the doubles next to the refined answer (:mod:`hqp.last_place`)
+#: over the heavy rows left off their targets. One sweep moved every such row of the cases
+#: seen; a second finds those that one sweep's moves put off again; then it stops.
+LAST_PLACE_SWEEPS = 3

@@ -28,9 +28,12 @@ import numpy as np
 from .active_set import graded_lstsq, row_norms
 from .hierarchy import StackedLevel
 from .numerics import (
+    EXACT_ATOL,
+    EXACT_RTOL,
     INWARD_ROUNDINGS,
     LAST_PLACE_FRACTION,
     MAX_ADDED_HOLDS,
+    TIE_FRACTION,
     CascadeNumerics,
     numerical_rank,
 )
@@ -58,6 +61,22 @@ def exact_residuals(A: np.ndarray, x: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
+def exact_interval_residuals(
+    A: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """How far ``A x`` lies outside ``[lower, upper]`` (0 inside), each entry correctly rounded:
+    the bound enters the exact sum, so a residual far below the bound's own last place (1.5e-5
+    at a target of 1.6e11, whose unit there is 3e-5) is still seen."""
+    finite_lo, finite_up = np.isfinite(lower), np.isfinite(upper)
+    below = exact_residuals(A, x, np.where(finite_lo, lower, 0.0))
+    if np.array_equal(lower, upper):
+        above = below
+    else:
+        above = exact_residuals(A, x, np.where(finite_up, upper, 0.0))
+    w = np.where(finite_lo & (below < 0), below, 0.0)
+    return np.where(finite_up & (above > 0), above, w)
+
+
 def _split(a: np.ndarray):
     c = _SPLIT * a
     hi = c - (c - a)
@@ -83,7 +102,7 @@ class _Structure:
         w = interval_residual(y, lo, up) / np.where(use, norms, 1.0)
         slack = ineq & (np.abs(w) > num.active_tol * scale)
         if outside_as_slack:  # rows outside beyond their own rounding eps·|J_i|·|ẏ| (exact)
-            w_x = interval_residual(exact_residuals(J, x, np.zeros(J.shape[0])), lo, up)
+            w_x = exact_interval_residuals(J, x, lo, up)
             slack |= ineq & (np.abs(w_x) > np.finfo(float).eps * (np.abs(J) @ np.abs(x)))
             w = np.where(w_x != 0, w_x, w)  # the side of their target: exact (only its sign)
         near = num.feasibility_tol * scale * norms
@@ -99,6 +118,7 @@ class _Structure:
             at_lo &= ~at_up
         target = np.where(eq, lo, np.where(w < 0, lo, up))
         ls = eq | slack
+        self._ls, self._target = ls, target
         self.ls = [
             (Jk[k], tk[k], nk[k])
             for Jk, tk, nk, k in zip(
@@ -129,6 +149,17 @@ class _Structure:
         self._bound[i] = up[i] - inward if at_upper else lo[i] + inward
         self._held[i] = True
         self._set_held()
+
+    def same_reading(self, other: _Structure) -> bool:
+        """Are the same rows held at the same bounds, and the same rows least-squares rows
+        with the same targets?"""
+        held, ls = self._held, self._ls
+        return bool(
+            np.array_equal(held, other._held)
+            and np.array_equal(self._bound[held], other._bound[held])
+            and np.array_equal(ls, other._ls)
+            and np.array_equal(self._target[ls], other._target[ls])
+        )
 
     def is_held(self, k: int) -> bool:
         return bool(self._held[self._met_index[k]])
@@ -165,9 +196,15 @@ def _refine_with(levels, x: np.ndarray, num: CascadeNumerics, outside_as_slack: 
 
 
 def _reads_differently(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> bool:
-    """Does reading rows outside beyond their rounding as slack rows change the structure?"""
-    held = _Structure(levels, x, num)._held
-    return bool((held & ~_Structure(levels, x, num, outside_as_slack=True)._held).any())
+    """Does reading rows outside beyond their rounding as slack rows change the structure?
+
+    Held rows that become slack rows, and met rows left free by the tolerance (``active_tol ·
+    ‖ẏ‖``) that become slack rows too: a level-8 row of norm 1.4e3 left 3e-7 outside at
+    ‖ẏ‖ = 2.2e5 was read as met, the correction of its level then moved ẏ by 5.2e5 and was
+    refused, and level 0 stayed 470× above its optimum (fuzz ``scaled`` 1226003904)."""
+    return not _Structure(levels, x, num).same_reading(
+        _Structure(levels, x, num, outside_as_slack=True)
+    )
 
 
 def _onto_met_rows(
@@ -190,8 +227,7 @@ def _onto_met_rows(
     J, lo, up = s.met
     if J.shape[0] == 0:
         return x
-    zero = np.zeros(J.shape[0])
-    out = interval_residual(exact_residuals(J, x, zero), lo, up)
+    out = exact_interval_residuals(J, x, lo, up)
     if not np.any(out != 0):
         return x
     margin = INWARD_ROUNDINGS * np.finfo(float).eps * (np.abs(J) @ np.abs(x))
@@ -200,7 +236,7 @@ def _onto_met_rows(
         s.hold(int(k), bool(out[k] > 0), float(margin[k]))
     for _ in range(MAX_ADDED_HOLDS + 1):
         candidate = x + _correction(s, x, num)
-        after = interval_residual(exact_residuals(J, candidate, zero), lo, up)
+        after = exact_interval_residuals(J, candidate, lo, up)
         pushed = np.abs(after) > np.abs(out)
         if not pushed.any():
             break
@@ -351,23 +387,34 @@ def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
 
 def _level_value(level: StackedLevel, x: np.ndarray) -> float:
     """The level's ``‖w_k‖²`` at ``x``, its residuals evaluated exactly (exact_residuals)."""
-    r = exact_residuals(level.J, x, np.zeros(level.J.shape[0]))
-    w = interval_residual(r, level.lower, level.upper)
+    w = exact_interval_residuals(level.J, x, level.lower, level.upper)
     return float(w @ w)
+
+
+def level_values(levels: list[StackedLevel], x: np.ndarray) -> list[float]:
+    """Every level's ``‖w_k‖²`` at ``x``, residuals evaluated exactly (:func:`_level_value`)."""
+    return [_level_value(level, x) for level in levels]
+
+
+def lex_order(levels: list[StackedLevel], fa, fb, scale: float) -> int:
+    """:func:`_lex_compare` on level values already evaluated (``scale``: ``‖ẏ‖`` of ``b``)."""
+    for level, a, b in zip(levels, fa, fb, strict=True):
+        ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * scale
+        unseen = TIE_FRACTION * (EXACT_ATOL + EXACT_RTOL * min(a, b))
+        if abs(a - b) > max(ulp * ulp, unseen):
+            return -1 if a < b else 1
+    return 0
 
 
 def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
     """−1 if ``a`` is lexicographically better than ``b`` (per-level ‖w_k‖², exact residuals),
     +1 if worse, 0 if no level differs by more than ``LAST_PLACE_FRACTION`` (1e-2) of one
-    unit in the last place of the level's rows (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``):
-    below that a difference is the rounding of
-    ``ẏ`` itself, and must not decide before a real difference at a lower level."""
-    for level in levels:
-        fa, fb = _level_value(level, a), _level_value(level, b)
-        ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(b))
-        if abs(fa - fb) > ulp * ulp:
-            return -1 if fa < fb else 1
-    return 0
+    unit in the last place of the level's rows (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``)
+    nor by more than ``TIE_FRACTION`` (0.1) of the exactness criterion: below the first a
+    difference is the rounding of ``ẏ`` itself, below the second no criterion sees it, and
+    neither must decide before a real difference at a lower level."""
+    scale = float(np.linalg.norm(b))
+    return lex_order(levels, level_values(levels, a), level_values(levels, b), scale)
 
 
 def _norm(A: np.ndarray) -> float:

@@ -25,6 +25,18 @@ from hqp.numerics import DEFAULT_NUMERICS as NUM
 BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
 
 
+def without_the_rules_of_seed_1226(monkeypatch) -> None:
+    """Leave out the two rules of fresh seed 1226 (2026-12-24, evening): the search among the
+    neighbouring doubles (hqp/last_place.py) and the refinement's ties below a tenth of the
+    exactness criterion (``TIE_FRACTION``). They reach many of the rows the older rules were
+    written for, so each older rule's can-fail variant runs without them."""
+    import hqp.cascade
+    import hqp.refine
+
+    monkeypatch.setattr(hqp.cascade, "search_last_places", lambda levels, x: x)
+    monkeypatch.setattr(hqp.refine, "TIE_FRACTION", 0.0)
+
+
 def both_sides_rule(p, v, tol):
     """The rule before the fix: a row within ``tol`` of a bound is active there, both if both."""
     y = p.M @ v
@@ -142,6 +154,7 @@ def test_fuzz_cases_with_narrow_intervals_meet_the_50_digit_optimum(seed, level,
         got = lexmp.exact_residuals(bounds, x)
         assert F.first_wrong_level(got, exact.residuals) is None, b
     # The criterion can fail: with a row active at both bounds, the level is missed.
+    without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(AS, "active_rows", both_sides_rule)
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == level
@@ -163,6 +176,7 @@ def test_the_inward_step_trades_no_level_for_another():
         assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
     # The criterion can fail: with the guard of before, level 2 is farther.
     with pytest.MonkeyPatch.context() as mp:
+        without_the_rules_of_seed_1226(mp)
         mp.setattr(
             hqp.refine,
             "_no_level_worse_anywhere",

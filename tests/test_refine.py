@@ -14,7 +14,7 @@ import fuzz_cases as F
 import lexref
 import numpy as np
 import pytest
-from test_narrow_intervals import both_sides_rule
+from test_narrow_intervals import both_sides_rule, without_the_rules_of_seed_1226
 
 import hqp
 import hqp.active_set
@@ -153,6 +153,7 @@ def test_met_rows_left_outside_by_round_off_are_met_exactly(seed, backend, monke
     # before 2026-12-24 (with those two rules the case is met without them, numerics.md §6).
     import hqp.refine
 
+    without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num, *_: x)
@@ -180,6 +181,7 @@ def test_corrections_within_the_last_places_are_kept_where_they_make_a_level_bet
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
     import hqp.refine
 
+    without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(hqp.refine, "_lex_compare", lambda levels, a, b: 0)
     monkeypatch.setattr(hqp.refine, "_onto_met_rows", lambda levels, x, num, *_: x)
     # (and the normwise resolution of before: componentwise, these corrections are not
@@ -208,6 +210,7 @@ def test_met_rows_the_inward_step_pushes_out_are_aimed_inside_too(monkeypatch):
     # here before the last step, and that meets level 3 too).
     import hqp.refine
 
+    without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(hqp.refine, "MAX_ADDED_HOLDS", 0)
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     # and with the structure read as before 1224003697 (rows outside beyond their rounding
@@ -248,6 +251,7 @@ def test_corrections_beyond_one_unit_of_a_component_are_applied(seed, backend, l
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
     import hqp.refine  # the criterion can fail: with the normwise resolution, level is missed
 
+    without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
@@ -269,6 +273,7 @@ def test_the_second_refinement_step_is_judged_as_rounding(monkeypatch):
     assert exact.certified
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
     # The criterion can fail: the componentwise resolution for every step misses level 5.
+    without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(hqp.refine, "_below_normwise_resolution", hqp.refine._below_resolution)
     sol = _solve("scaled", 2712008258, "osqp")
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 5
@@ -308,6 +313,52 @@ def test_rows_left_outside_beyond_their_rounding_are_read_as_slack_rows(monkeypa
         for b, x in answers.items():
             assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
         # The criterion can fail: with the structure read as before, level 4 is missed.
+        without_the_rules_of_seed_1226(monkeypatch)
         monkeypatch.setattr(R, "_reads_differently", lambda *a: False)
         x = hqp.CascadeQP("daqp" if "daqp" in BACKENDS else "proxqp").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 4
+
+
+def test_met_rows_outside_beyond_their_rounding_are_read_as_slack_rows_too(monkeypatch):
+    """``scaled`` 1226003904 (fresh seed 1226; judged by the 50-digit solve alone): a level-8
+    row left 3e-7 outside its bound at ‖ẏ‖ = 2.2e5 (within ``active_tol · ‖ẏ‖``, so neither
+    slack nor held: met) was read as met; the correction of its level then moved ẏ by 5.2e5
+    and was refused, and level 0 (a row of norm 2.2e6) stayed at 5e-10 for an optimum of
+    1.1e-12 on osqp, proxqp, quadprog and the kernel. The second reading of 1224003697 (held
+    rows outside beyond their rounding are slack rows) is now also taken when it changes a met
+    row that is not held. The structure of a one-row level shows the rule; the case on every
+    backend shows its use."""
+    import hqp.refine as R
+    from hqp.hierarchy import stack
+    from hqp.numerics import DEFAULT_NUMERICS as NUM
+
+    lexmp = pytest.importorskip("lexmp")
+    row = hqp.Inequality(np.array([[1.0, 1.0]]), np.full(1, 1e6), np.full(1, np.inf))
+    level = stack([row], 2)
+    x = np.array([-1e-5, 1e6])  # outside by 1e-5: not held (> 1.4e-6), not slack (< 1e-3)
+    plain = R._Structure([level], x, NUM)
+    assert plain.H.shape[0] == 0 and plain.ls[0][0].shape[0] == 0  # met, free
+    assert R._reads_differently([level], x, NUM)  # a slack row at its lower bound when exact
+    x[0] = -1e-11  # outside by less than its rounding (2.2e-10): held either way
+    assert not R._reads_differently([level], x, NUM)
+
+    levels = F.case("scaled", 1226003904)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+        exact = lexmp.solve(bounds, list(answers.values()))
+        assert exact.certified
+        for b, x in answers.items():
+            assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+        # The criterion can fail: with only held rows compared (the rule of 1224003697),
+        # level 0 is missed.
+        def held_only(levels, x, num):
+            held = R._Structure(levels, x, num)._held
+            return bool((held & ~R._Structure(levels, x, num, True)._held).any())
+
+        without_the_rules_of_seed_1226(monkeypatch)
+        monkeypatch.setattr(R, "_reads_differently", held_only)
+        x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 0

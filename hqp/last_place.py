@@ -1,0 +1,70 @@
+"""The last places of the answer: a search among the doubles next to the refined ``ẏ``.
+
+A row of norm 1.8e6 at ``‖ẏ‖`` = 1.8e6 moves by 2.8e-4 per unit in the last place of ``ẏ``
+(its own rounding, ``eps · |J_i|·|ẏ|``), while the exactness criterion's 1e-10 absolute on
+``‖w_k‖²`` is a residual of 1e-5: a level at its optimum 0 in exact arithmetic reads, at the
+refined double, whatever the rounding of ``ẏ`` leaves on such a row (fuzz ``scaled``
+1226004461: 8.99e-10 on every backend, where the 50-digit optimum rounded to double reads
+1.6e-11). The refinement has converged there — its correction is below the resolution of
+``ẏ`` — so no correction of the whole vector helps; single components do: moving the
+component ``j`` whose last place is finest by ``−w_i / J_ij`` cancels row ``i``'s residual to
+within that finer rounding.
+
+So, where some row's rounding exceeds ``ROUNDING_HANDOVER`` (the rows where the rounding of
+``ẏ`` is visible to the criterion: the kernel hands these to the numpy path too), each row of
+such a level left off its target is tried for each component, finest first, and a candidate is
+kept when it is lexicographically better (:func:`hqp.refine.lex_order`, exact residuals) than
+both the current point and the refined one (the start): the start bounds the drift of the
+levels a tie lets move. At most ``LAST_PLACE_SWEEPS`` sweeps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .hierarchy import StackedLevel
+from .numerics import LAST_PLACE_SWEEPS, ROUNDING_HANDOVER
+from .refine import exact_interval_residuals, level_values, lex_order
+
+
+def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
+    """``x`` or a double next to it that is lexicographically better (module docstring)."""
+    if x.size == 0 or not np.all(np.isfinite(x)) or not any(_heavy(lv, x).any() for lv in levels):
+        return x
+    f_start = level_values(levels, x)
+    scale = float(np.linalg.norm(x))
+    current, f_current = x, f_start
+    for _ in range(LAST_PLACE_SWEEPS):
+        moved = False
+        for level in levels:
+            for i in np.flatnonzero(_heavy(level, current)):
+                w = _residual(level, i, current)
+                for j in np.argsort(np.abs(current), kind="stable"):
+                    if w == 0.0 or level.J[i, j] == 0.0:
+                        continue
+                    candidate = current.copy()
+                    candidate[j] = current[j] - w / level.J[i, j]
+                    if candidate[j] == current[j]:
+                        continue
+                    f = level_values(levels, candidate)
+                    if lex_order(levels, f, f_current, scale) < 0 and (
+                        lex_order(levels, f, f_start, scale) < 0
+                    ):
+                        current, f_current, moved = candidate, f, True
+                        w = _residual(level, i, current)
+        if not moved:
+            break
+    return current
+
+
+def _heavy(level: StackedLevel, x: np.ndarray) -> np.ndarray:
+    """The level's rows whose own rounding (``eps · |J_i|·|ẏ|``) exceeds ROUNDING_HANDOVER."""
+    if level.J.size == 0:
+        return np.zeros(level.J.shape[0], dtype=bool)
+    return np.finfo(float).eps * (np.abs(level.J) @ np.abs(x)) > ROUNDING_HANDOVER
+
+
+def _residual(level: StackedLevel, i: int, x: np.ndarray) -> float:
+    """Row ``i``'s exact residual outside its interval (0 inside)."""
+    row = slice(i, i + 1)
+    return float(exact_interval_residuals(level.J[row], x, level.lower[row], level.upper[row])[0])

@@ -1,0 +1,119 @@
+"""The last places of the answer (hqp/last_place.py) and the refinement's ties
+(``hqp.numerics.TIE_FRACTION``): levels whose heavy rows are at the rounding of ẏ.
+
+Both rules came from fresh seed 1226 (docs/numerics.md §6); each is checked on its own small
+problem and on its fuzz case on every backend, against the 50-digit optimum of ``lexmp``.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import fuzz_cases as F
+import numpy as np
+import pytest
+from test_narrow_intervals import without_the_rules_of_seed_1226
+
+import hqp
+import hqp.cascade
+import hqp.refine as R
+from hqp.backends import PREFERRED_BACKENDS
+from hqp.hierarchy import stack
+from hqp.last_place import search_last_places
+from hqp.refine import exact_residuals
+
+BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
+
+
+def _heavy_row_level(x_exact: np.ndarray):
+    """One equality row of norm ~3e6 that ``x_exact`` (exactly representable) meets exactly."""
+    a = np.array([[1.0e6, -2.0e6, 1.5e6, 3.0]])
+    b = a @ x_exact  # exact: every product and sum here is a small multiple of a power of 2
+    assert exact_residuals(a, x_exact, b)[0] == 0.0
+    return stack([hqp.Equality(a, b)], 4), a, b
+
+
+def test_a_heavy_row_off_its_target_by_its_rounding_is_put_on_it_by_one_component():
+    """A row whose own rounding (``eps · |a|·|ẏ|`` = 0.1 here) dwarfs the criterion's residual
+    1e-5: one unit in the last place of a large component leaves it 1.5e-5·… off, and the
+    finest component (the fourth: ẏ₄ = 0.5) takes the residual to the rounding of that one."""
+    x_exact = np.array([65536.0, -32768.0, 16384.0, 0.5])
+    level, a, b = _heavy_row_level(x_exact)
+    x = x_exact.copy()
+    x[0] = np.nextafter(x[0], np.inf)  # one unit in the last place: 1.5e-5 · 1e6 off
+    off = abs(exact_residuals(a, x, b)[0])
+    assert off > 1e-5
+    found = search_last_places([level], x)
+    assert abs(exact_residuals(a, found, b)[0]) < 1e-9 * off
+    assert np.array_equal(found[:3], x[:3])  # only the finest component moved
+
+
+def test_no_search_where_no_row_is_heavy():
+    """Rows whose rounding is below ROUNDING_HANDOVER (every mission's) are left as they are."""
+    a = np.array([[1.0, 2.0]])
+    level = stack([hqp.Equality(a, np.array([1.0]))], 2)
+    x = np.array([0.1, 0.45 + 1e-13])
+    assert search_last_places([level], x) is x
+
+
+def test_the_search_takes_no_point_worse_at_a_higher_level():
+    """A lighter level above the heavy one: a move that puts the heavy row on its target but
+    takes the level above off by more than a tie is refused."""
+    x_exact = np.array([65536.0, -32768.0, 16384.0, 0.5])
+    heavy, a, b = _heavy_row_level(x_exact)
+    top = stack([hqp.Equality(np.array([[0.0, 0.0, 0.0, 1.0]]), np.array([0.5]))], 4)
+    x = x_exact.copy()
+    x[0] = np.nextafter(x[0], np.inf)
+    found = search_last_places([top, heavy], x)
+    assert found[3] == 0.5  # the top level keeps its exact 0: ẏ₄ does not move
+    # the heavy row is put on its target by another component, or not at all
+    assert abs(exact_residuals(a, found, b)[0]) <= abs(exact_residuals(a, x, b)[0])
+
+
+def _case(seed):
+    lexmp = pytest.importorskip("lexmp")
+    levels = F.case("scaled", seed)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+        answers["numba"] = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks).x
+    exact = lexmp.solve(bounds, list(answers.values()))
+    assert exact.certified
+    return lexmp, bounds, tasks, answers, exact
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_a_level_at_the_rounding_of_its_heavy_rows_lands_on_a_double_that_meets_it(monkeypatch):
+    """``scaled`` 1226004461 (fresh seed 1226): level 3's row of norm 1.8e6 at ‖ẏ‖ = 1.8e6
+    moves by 2.8e-4 per unit in the last place; the converged refinement left it 3e-5 off
+    (‖w‖² = 9e-10 on every backend, for an optimum of 0; the 50-digit optimum rounded to
+    double reads 1.6e-11). The search moves single components: every backend meets it."""
+    lexmp, bounds, tasks, answers, exact = _case(1226004461)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: without the search, level 3 is missed.
+    monkeypatch.setattr(hqp.cascade, "search_last_places", lambda levels, x: x)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_differences_no_criterion_sees_do_not_decide_before_a_lower_level(monkeypatch):
+    """``scaled`` 1226004268: the second refinement step took level 0 (a row of norm 3e5) from
+    5.6e-13 to 1.2e-13 and level 1 (norm 4.3e6) from 3.9e-11 to 1.25e-10, past the criterion
+    (optimum 0 for both), and was kept because level 0 decided. Level 0's change is below a
+    tenth of the criterion: a tie, and level 1 decides. The rule itself: two values within
+    ``TIE_FRACTION · 1e-10`` compare equal, one beyond it does not."""
+    level = stack([hqp.Equality(np.eye(2), np.zeros(2))], 2)
+    x = np.zeros(2)  # ‖w‖² = 0, and no band of rounding at ẏ = 0
+    assert R._lex_compare([level], np.array([3e-6, 0.0]), x) == 0  # 9e-12 < 1e-11: a tie
+    assert R._lex_compare([level], np.array([4e-6, 0.0]), x) == 1  # 1.6e-11 > 1e-11: worse
+    lexmp, bounds, tasks, answers, exact = _case(1226004268)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: with neither rule of seed 1226, level 1 is missed.
+    without_the_rules_of_seed_1226(monkeypatch)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 1
