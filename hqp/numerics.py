@@ -128,6 +128,7 @@ EXACT_ATOL = 1e-10
 TIE_FRACTION = 0.1
 
 #: Sweeps of the search among the doubles next to the refined answer (:mod:`hqp.last_place`)
-#: over the heavy rows left off their targets. One sweep moved every such row of the cases
-#: seen; a second finds those that one sweep's moves put off again; then it stops.
-LAST_PLACE_SWEEPS = 3
+#: over the heavy rows left off their targets. On the seven cases of fresh seed 1226 it
+#: reached (docs/numerics.md §6) one sweep met every level a search can; the second retries
+#: the rows that the first one's moves put off again, and stops where it moves nothing.
+LAST_PLACE_SWEEPS = 2
