@@ -56,6 +56,33 @@ def test_exact_residuals_are_correctly_rounded():
     assert np.any(plain != got)  # the criterion can fail: plain arithmetic is not exact
 
 
+def test_exact_interval_residuals_take_the_bound_into_the_exact_sum():
+    """Each entry is the correctly rounded distance of ``A x`` to its interval (0 inside),
+    the bound inside the exact sum: ``A x`` rounded first sees a residual only to the bound's
+    own last place."""
+    from hqp.refine import exact_interval_residuals
+
+    rng = np.random.default_rng(4)
+    A = rng.standard_normal((8, 5)) * 1e6
+    x = rng.standard_normal(5) * 1e5
+    y = A @ x
+    lo = np.where(rng.random(8) < 0.3, -np.inf, y + rng.choice([-1, 1], 8) * 1e-6)
+    up = np.where(rng.random(8) < 0.3, np.inf, np.maximum(lo, y + rng.choice([-1, 1], 8) * 1e-6))
+    up[0] = lo[0]  # an equality row
+    got = exact_interval_residuals(A, x, lo, up)
+    for i in range(8):
+        ax = sum(Fraction(a) * Fraction(v) for a, v in zip(A[i], x, strict=True))
+        below = ax - Fraction(lo[i]) if np.isfinite(lo[i]) and ax < Fraction(lo[i]) else 0
+        above = ax - Fraction(up[i]) if np.isfinite(up[i]) and ax > Fraction(up[i]) else 0
+        assert got[i] == float(below or above)
+    # The criterion can fail: rounded first, the row's value is 1e-6 from a bound of 1e11
+    # only to that bound's last place (1.5e-5).
+    from hqp.tasks import interval_residual
+
+    rounded_first = interval_residual(exact_residuals(A, x, np.zeros(8)), lo, up)
+    assert np.any(rounded_first != got)
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize(
     "name, seed",
