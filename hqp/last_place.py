@@ -13,9 +13,12 @@ within that finer rounding.
 So, where some row's rounding exceeds ``ROUNDING_HANDOVER`` (the rows where the rounding of
 ``ẏ`` is visible to the criterion: the kernel hands these to the numpy path too), each row of
 such a level left off its target is tried for each component, finest first, and a candidate is
-kept when it is lexicographically better (:func:`hqp.refine.lex_order`, exact residuals) than
-both the current point and the refined one (the start): the start bounds the drift of the
-levels a tie lets move. At most ``LAST_PLACE_SWEEPS`` sweeps.
+kept when some level is better and none worse, beyond the refinement's ties
+(:func:`hqp.refine.better_nowhere_worse`, exact residuals), than both the current point and
+the refined one (the start, which bounds the drift a tie lets a level make). No level is
+traded for another in the last places: judged lexicographically, a move took level 2 from
+5.2e-11 to 0 (both the optimum 0 to the criterion) and level 5 from 1.2e-12 to 1e-7 (fuzz
+``scaled`` 1227003870). At most ``LAST_PLACE_SWEEPS`` sweeps.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import numpy as np
 
 from .hierarchy import StackedLevel
 from .numerics import LAST_PLACE_SWEEPS, ROUNDING_HANDOVER
-from .refine import exact_interval_residuals, level_values, lex_order
+from .refine import better_nowhere_worse, exact_interval_residuals, level_values
 
 
 def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
@@ -47,8 +50,8 @@ def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
                     if candidate[j] == current[j]:
                         continue
                     f = level_values(levels, candidate)
-                    if lex_order(levels, f, f_current, scale) < 0 and (
-                        lex_order(levels, f, f_start, scale) < 0
+                    if better_nowhere_worse(levels, f, f_current, scale) and (
+                        better_nowhere_worse(levels, f, f_start, scale)
                     ):
                         current, f_current, moved = candidate, f, True
                         w = _residual(level, i, current)

@@ -399,11 +399,28 @@ def level_values(levels: list[StackedLevel], x: np.ndarray) -> list[float]:
 def lex_order(levels: list[StackedLevel], fa, fb, scale: float) -> int:
     """:func:`_lex_compare` on level values already evaluated (``scale``: ``‖ẏ‖`` of ``b``)."""
     for level, a, b in zip(levels, fa, fb, strict=True):
-        ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * scale
-        unseen = TIE_FRACTION * (EXACT_ATOL + EXACT_RTOL * min(a, b))
-        if abs(a - b) > max(ulp * ulp, unseen):
+        if abs(a - b) > _tie(level, a, b, scale):
             return -1 if a < b else 1
     return 0
+
+
+def better_nowhere_worse(levels: list[StackedLevel], fa, fb, scale: float) -> bool:
+    """Is some level of ``fa`` better than ``fb`` beyond a tie, and none worse beyond one?
+    (No trade of one level for another: the comparison of the moves in the last places.)"""
+    better = False
+    for level, a, b in zip(levels, fa, fb, strict=True):
+        tie = _tie(level, a, b, scale)
+        if a > b + tie:
+            return False
+        better = better or a < b - tie
+    return better
+
+
+def _tie(level: StackedLevel, a: float, b: float, scale: float) -> float:
+    """The band under which two values of a level's ‖w_k‖² are equal: the rounding of ẏ
+    (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``) or a tenth of the exactness criterion."""
+    ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * scale
+    return max(ulp * ulp, TIE_FRACTION * (EXACT_ATOL + EXACT_RTOL * min(a, b)))
 
 
 def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:

@@ -117,3 +117,23 @@ def test_differences_no_criterion_sees_do_not_decide_before_a_lower_level(monkey
     without_the_rules_of_seed_1226(monkeypatch)
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 1
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_the_search_trades_no_level_for_another(monkeypatch):
+    """``scaled`` 1227003870 (fresh seed 1227): judged lexicographically, a move in the last
+    places took level 2 from 5.2e-11 to 0 (both the optimum 0 to the criterion) and level 5
+    from 1.2e-12 to 1e-7. The search keeps a move only if no level is worse beyond a tie."""
+    import hqp.last_place as LP
+
+    lexmp, bounds, tasks, answers, exact = _case(1227003870)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: with the lexicographic judgement, level 5 is missed.
+    monkeypatch.setattr(
+        LP,
+        "better_nowhere_worse",
+        lambda levels, fa, fb, scale: R.lex_order(levels, fa, fb, scale) < 0,
+    )
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 5
