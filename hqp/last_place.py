@@ -14,7 +14,7 @@ So, where some row's rounding exceeds ``ROUNDING_HANDOVER`` (the rows where the 
 ``ẏ`` is visible to the criterion: the kernel hands these to the numpy path too), each row of
 such a level left off its target is tried for each component, finest first, and a candidate is
 kept when some level is better and none worse, beyond the refinement's ties
-(:func:`hqp.refine.better_nowhere_worse`, exact residuals), than both the current point and
+(:func:`hqp.level_order.better_nowhere_worse`, exact residuals), than both the current point and
 the refined one (the start, which bounds the drift a tie lets a level make). No level is
 traded for another in the last places: judged lexicographically, a move took level 2 from
 5.2e-11 to 0 (both the optimum 0 to the criterion) and level 5 from 1.2e-12 to 1e-7 (fuzz
@@ -25,9 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .exact import exact_interval_residuals
 from .hierarchy import StackedLevel
+from .level_order import better_nowhere_worse, level_values
 from .numerics import LAST_PLACE_SWEEPS, ROUNDING_HANDOVER
-from .refine import better_nowhere_worse, exact_interval_residuals, level_values
 
 
 def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
@@ -40,7 +41,7 @@ def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
     for _ in range(LAST_PLACE_SWEEPS):
         moved = False
         for level in levels:
-            for i in np.flatnonzero(_heavy(level, current)):
+            for i in map(int, np.flatnonzero(_heavy(level, current))):
                 w = _residual(level, i, current)
                 for j in np.argsort(np.abs(current), kind="stable"):
                     if w == 0.0 or level.J[i, j] == 0.0:

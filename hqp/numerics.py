@@ -119,7 +119,7 @@ EXACT_RTOL = 1e-8
 EXACT_ATOL = 1e-10
 
 #: Fraction of that criterion under which the refinement's lexicographic comparison of two
-#: candidates (:func:`hqp.refine._lex_compare`) takes a level's two values as equal, so that a
+#: candidates (:mod:`hqp.level_order`) takes a level's two values as equal, so that a
 #: lower level decides. Rows of norm 3e5 and 4.3e6 at ‖ẏ‖ = 1.4e5 (levels 0 and 1) move by
 #: 6e-6 and 6.4e-5 per unit in the last place: a second refinement step took level 0 from
 #: 5.6e-13 to 1.2e-13, which no criterion sees, and level 1 from 3.9e-11 to 1.25e-10, past it

@@ -21,66 +21,20 @@ inequality row it does not hold becomes violated.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .active_set import graded_lstsq, row_norms
+from .exact import exact_interval_residuals, exact_residuals
 from .hierarchy import StackedLevel
+from .level_order import level_value, level_values, lex_order, stack_norm
 from .numerics import (
-    EXACT_ATOL,
-    EXACT_RTOL,
     INWARD_ROUNDINGS,
     LAST_PLACE_FRACTION,
     MAX_ADDED_HOLDS,
-    TIE_FRACTION,
     CascadeNumerics,
     numerical_rank,
 )
 from .tasks import interval_residual
-
-_SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting of a double into two 26-bit halves
-#: Entries beyond this overflow Dekker's splitting; such rows keep the plain residual.
-_SPLIT_LIMIT = 1e150
-
-
-def exact_residuals(A: np.ndarray, x: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``A x − b``, each entry correctly rounded (plain arithmetic if an entry is huge)."""
-    if A.size == 0:
-        return -b.astype(float)
-    if np.abs(A).max() > _SPLIT_LIMIT or np.abs(x).max(initial=0.0) > _SPLIT_LIMIT:
-        return A @ x - b
-    P = A * x[None, :]
-    a_hi, a_lo = _split(A)
-    x_hi, x_lo = _split(x)
-    err = ((a_hi * x_hi[None, :] - P) + a_hi * x_lo[None, :] + a_lo * x_hi[None, :]) + (
-        a_lo * x_lo[None, :]
-    )
-    return np.array(
-        [math.fsum([*P[i], *err[i], -float(b[i])]) for i in range(A.shape[0])], dtype=float
-    )
-
-
-def exact_interval_residuals(
-    A: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray
-) -> np.ndarray:
-    """How far ``A x`` lies outside ``[lower, upper]`` (0 inside), each entry correctly rounded:
-    the bound enters the exact sum, so a residual far below the bound's own last place (1.5e-5
-    at a target of 1.6e11, whose unit there is 3e-5) is still seen."""
-    finite_lo, finite_up = np.isfinite(lower), np.isfinite(upper)
-    below = exact_residuals(A, x, np.where(finite_lo, lower, 0.0))
-    if np.array_equal(lower, upper):
-        above = below
-    else:
-        above = exact_residuals(A, x, np.where(finite_up, upper, 0.0))
-    w = np.where(finite_lo & (below < 0), below, 0.0)
-    return np.where(finite_up & (above > 0), above, w)
-
-
-def _split(a: np.ndarray):
-    c = _SPLIT * a
-    hi = c - (c - a)
-    return hi, a - hi
 
 
 class _Structure:
@@ -264,9 +218,10 @@ def _no_level_worse_anywhere(levels: list[StackedLevel], x, candidate) -> bool:
     each level (:func:`_no_level_worse`), it took level 2 from 2e-11 to 5.3e-10 for a level
     3 row (fuzz ``scaled`` 2213006724), and from 1.7e-9 to 2.8e-9 (2213006791), both levels
     within ``(n · eps · ‖J_k‖ · ‖ẏ‖)²`` of their rows' rounding."""
+    scale = float(np.linalg.norm(x))
     for level in levels:
-        band = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(x))
-        if _level_value(level, candidate) > _level_value(level, x) + band * band:
+        band = LAST_PLACE_FRACTION * np.finfo(float).eps * stack_norm(level.J) * scale
+        if level_value(level, candidate) > level_value(level, x) + band * band:
             return False
     return True
 
@@ -385,44 +340,6 @@ def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
     return int(out[k]), bool(above[k])
 
 
-def _level_value(level: StackedLevel, x: np.ndarray) -> float:
-    """The level's ``‖w_k‖²`` at ``x``, its residuals evaluated exactly (exact_residuals)."""
-    w = exact_interval_residuals(level.J, x, level.lower, level.upper)
-    return float(w @ w)
-
-
-def level_values(levels: list[StackedLevel], x: np.ndarray) -> list[float]:
-    """Every level's ``‖w_k‖²`` at ``x``, residuals evaluated exactly (:func:`_level_value`)."""
-    return [_level_value(level, x) for level in levels]
-
-
-def lex_order(levels: list[StackedLevel], fa, fb, scale: float) -> int:
-    """:func:`_lex_compare` on level values already evaluated (``scale``: ``‖ẏ‖`` of ``b``)."""
-    for level, a, b in zip(levels, fa, fb, strict=True):
-        if abs(a - b) > _tie(level, a, b, scale):
-            return -1 if a < b else 1
-    return 0
-
-
-def better_nowhere_worse(levels: list[StackedLevel], fa, fb, scale: float) -> bool:
-    """Is some level of ``fa`` better than ``fb`` beyond a tie, and none worse beyond one?
-    (No trade of one level for another: the comparison of the moves in the last places.)"""
-    better = False
-    for level, a, b in zip(levels, fa, fb, strict=True):
-        tie = _tie(level, a, b, scale)
-        if a > b + tie:
-            return False
-        better = better or a < b - tie
-    return better
-
-
-def _tie(level: StackedLevel, a: float, b: float, scale: float) -> float:
-    """The band under which two values of a level's ‖w_k‖² are equal: the rounding of ẏ
-    (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``) or a tenth of the exactness criterion."""
-    ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * _norm(level.J) * scale
-    return max(ulp * ulp, TIE_FRACTION * (EXACT_ATOL + EXACT_RTOL * min(a, b)))
-
-
 def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
     """−1 if ``a`` is lexicographically better than ``b`` (per-level ‖w_k‖², exact residuals),
     +1 if worse, 0 if no level differs by more than ``LAST_PLACE_FRACTION`` (1e-2) of one
@@ -434,17 +351,13 @@ def _lex_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> in
     return lex_order(levels, level_values(levels, a), level_values(levels, b), scale)
 
 
-def _norm(A: np.ndarray) -> float:
-    return float(np.linalg.norm(row_norms(A))) if A.size else 0.0
-
-
 def _no_level_worse(levels: list[StackedLevel], x, candidate, num: CascadeNumerics) -> bool:
     """Is ``candidate`` lexicographically no worse than ``x`` (per-level ‖w_k‖², exact
     residuals; a level better beyond round-off decides for it, one worse decides against)?"""
     for level in levels:
-        a, b = _level_value(level, candidate), _level_value(level, x)
+        a, b = level_value(level, candidate), level_value(level, x)
         # round-off: relative, and that of representing ẏ (a level at 0 reads 1e-31 or 1e-33)
-        resolution = x.size * np.finfo(float).eps * _norm(level.J) * float(np.linalg.norm(x))
+        resolution = x.size * np.finfo(float).eps * stack_norm(level.J) * float(np.linalg.norm(x))
         slack = num.lstsq_rcond * max(a, b) + resolution**2
         if a > b + slack:
             return False

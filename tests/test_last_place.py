@@ -18,9 +18,9 @@ import hqp
 import hqp.cascade
 import hqp.refine as R
 from hqp.backends import PREFERRED_BACKENDS
+from hqp.exact import exact_residuals
 from hqp.hierarchy import stack
 from hqp.last_place import search_last_places
-from hqp.refine import exact_residuals
 
 BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
 
@@ -125,6 +125,7 @@ def test_the_search_trades_no_level_for_another(monkeypatch):
     places took level 2 from 5.2e-11 to 0 (both the optimum 0 to the criterion) and level 5
     from 1.2e-12 to 1e-7. The search keeps a move only if no level is worse beyond a tie."""
     import hqp.last_place as LP
+    import hqp.level_order as LO
 
     lexmp, bounds, tasks, answers, exact = _case(1227003870)
     for b, x in answers.items():
@@ -133,7 +134,7 @@ def test_the_search_trades_no_level_for_another(monkeypatch):
     monkeypatch.setattr(
         LP,
         "better_nowhere_worse",
-        lambda levels, fa, fb, scale: R.lex_order(levels, fa, fb, scale) < 0,
+        lambda levels, fa, fb, scale: LO.lex_order(levels, fa, fb, scale) < 0,
     )
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 5

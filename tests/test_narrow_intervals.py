@@ -31,10 +31,10 @@ def without_the_rules_of_seed_1226(monkeypatch) -> None:
     exactness criterion (``TIE_FRACTION``). They reach many of the rows the older rules were
     written for, so each older rule's can-fail variant runs without them."""
     import hqp.cascade
-    import hqp.refine
+    import hqp.level_order
 
     monkeypatch.setattr(hqp.cascade, "search_last_places", lambda levels, x: x)
-    monkeypatch.setattr(hqp.refine, "TIE_FRACTION", 0.0)
+    monkeypatch.setattr(hqp.level_order, "TIE_FRACTION", 0.0)
 
 
 def both_sides_rule(p, v, tol):

@@ -20,7 +20,7 @@ import hqp
 import hqp.active_set
 import hqp.cascade
 from hqp.backends import PREFERRED_BACKENDS
-from hqp.refine import exact_residuals
+from hqp.exact import exact_residuals
 
 BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
 
@@ -60,7 +60,7 @@ def test_exact_interval_residuals_take_the_bound_into_the_exact_sum():
     """Each entry is the correctly rounded distance of ``A x`` to its interval (0 inside),
     the bound inside the exact sum: ``A x`` rounded first sees a residual only to the bound's
     own last place."""
-    from hqp.refine import exact_interval_residuals
+    from hqp.exact import exact_interval_residuals
 
     rng = np.random.default_rng(4)
     A = rng.standard_normal((8, 5)) * 1e6
@@ -379,6 +379,7 @@ def test_met_rows_outside_beyond_their_rounding_are_read_as_slack_rows_too(monke
         assert exact.certified
         for b, x in answers.items():
             assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+
         # The criterion can fail: with only held rows compared (the rule of 1224003697),
         # level 0 is missed.
         def held_only(levels, x, num):

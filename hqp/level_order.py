@@ -1,0 +1,54 @@
+"""Comparing two answers level by level: each level's ``‖w_k‖²`` evaluated exactly, and the
+band under which two values of a level are equal (docs/numerics.md §2 step 10, §3)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .active_set import row_norms
+from .exact import exact_interval_residuals
+from .hierarchy import StackedLevel
+from .numerics import EXACT_ATOL, EXACT_RTOL, LAST_PLACE_FRACTION, TIE_FRACTION
+
+
+def level_value(level: StackedLevel, x: np.ndarray) -> float:
+    """The level's ``‖w_k‖²`` at ``x``, its residuals evaluated exactly (exact_residuals)."""
+    w = exact_interval_residuals(level.J, x, level.lower, level.upper)
+    return float(w @ w)
+
+
+def level_values(levels: list[StackedLevel], x: np.ndarray) -> list[float]:
+    """Every level's ``‖w_k‖²`` at ``x``, residuals evaluated exactly (:func:`level_value`)."""
+    return [level_value(level, x) for level in levels]
+
+
+def lex_order(levels: list[StackedLevel], fa, fb, scale: float) -> int:
+    """:func:`_lex_compare` on level values already evaluated (``scale``: ``‖ẏ‖`` of ``b``)."""
+    for level, a, b in zip(levels, fa, fb, strict=True):
+        if abs(a - b) > _tie(level, a, b, scale):
+            return -1 if a < b else 1
+    return 0
+
+
+def better_nowhere_worse(levels: list[StackedLevel], fa, fb, scale: float) -> bool:
+    """Is some level of ``fa`` better than ``fb`` beyond a tie, and none worse beyond one?
+    (No trade of one level for another: the comparison of the moves in the last places.)"""
+    better = False
+    for level, a, b in zip(levels, fa, fb, strict=True):
+        tie = _tie(level, a, b, scale)
+        if a > b + tie:
+            return False
+        better = better or a < b - tie
+    return better
+
+
+def _tie(level: StackedLevel, a: float, b: float, scale: float) -> float:
+    """The band under which two values of a level's ‖w_k‖² are equal: the rounding of ẏ
+    (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``) or a tenth of the exactness criterion."""
+    ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * stack_norm(level.J) * scale
+    return max(ulp * ulp, TIE_FRACTION * (EXACT_ATOL + EXACT_RTOL * min(a, b)))
+
+
+def stack_norm(A: np.ndarray) -> float:
+    """``‖J‖`` (Frobenius), 0 for an empty matrix."""
+    return float(np.linalg.norm(row_norms(A))) if A.size else 0.0
