@@ -7,12 +7,10 @@ problem and on its fuzz case on every backend, against the 50-digit optimum of `
 
 from __future__ import annotations
 
-import warnings
-
 import fuzz_cases as F
 import numpy as np
 import pytest
-from test_narrow_intervals import without_the_rules_of_seed_1226
+from test_narrow_intervals import solved_scaled, without_the_rules_of_seed_1226
 
 import hqp
 import hqp.cascade
@@ -71,17 +69,7 @@ def test_the_search_takes_no_point_worse_at_a_higher_level():
 
 
 def _case(seed):
-    lexmp = pytest.importorskip("lexmp")
-    levels = F.case("scaled", seed)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    tasks = F.to_hqp(levels)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
-        answers["numba"] = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks).x
-    exact = lexmp.solve(bounds, list(answers.values()))
-    assert exact.certified
-    return lexmp, bounds, tasks, answers, exact
+    return solved_scaled(seed, kernel=True)
 
 
 @pytest.mark.filterwarnings("ignore")

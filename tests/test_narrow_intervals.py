@@ -115,14 +115,20 @@ def no_farther_than_the_rounded_optimum(bounds, exact, x) -> bool:
     return k > k_r or abs(got[k] - want[k]) <= abs(rounded[k] - want[k])
 
 
-def _solved(seed: int):
+def solved_scaled(seed: int, kernel: bool = False):
     """``scaled`` case ``seed``: the 50-digit module, its bounds and tasks, every backend's
-    answer and the certified 50-digit optimum."""
+    answer (and the kernel's, ``"numba"``, if ``kernel``) and the certified 50-digit optimum."""
+    import warnings
+
     lexmp = pytest.importorskip("lexmp")
     levels = F.case("scaled", seed)
     bounds = F.to_bounds(levels, F.n_vars(levels))
     tasks = F.to_hqp(levels)
-    answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+        if kernel:
+            answers["numba"] = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks).x
     exact = lexmp.solve(bounds, list(answers.values()))
     assert exact.certified
     return lexmp, bounds, tasks, answers, exact
@@ -146,7 +152,7 @@ CASES = [
 def test_fuzz_cases_with_narrow_intervals_meet_the_50_digit_optimum(seed, level, monkeypatch):
     """Every backend meets the certified 50-digit optimum on every level (the answer evaluated
     exactly); with the rule before, quadprog misses it at ``level``."""
-    lexmp, bounds, tasks, answers, exact = _solved(seed)
+    lexmp, bounds, tasks, answers, exact = solved_scaled(seed)
     for b, x in answers.items():
         if seed == 2213006849:  # the rounded optimum misses level 4 by 1.15× the criterion
             assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
@@ -171,7 +177,7 @@ def test_the_inward_step_trades_no_level_for_another():
     than the rounded optimum."""
     import hqp.refine
 
-    lexmp, bounds, tasks, answers, exact = _solved(2213006791)
+    lexmp, bounds, tasks, answers, exact = solved_scaled(2213006791)
     for b, x in answers.items():
         assert no_farther_than_the_rounded_optimum(bounds, exact, x), b
     # The criterion can fail: with the guard of before, level 2 is farther.
@@ -195,7 +201,7 @@ def test_rows_whose_multiplier_is_zero_to_round_off_are_tried_for_release(seed, 
     50-digit optimum; hqp read 2.7e-7). Such rows are tried by the objective too
     (hqp/active_set.py, ``_profitable_release``). ``scaled`` 5000144 (proxqp, level 3 0.6 %
     high) was the same."""
-    lexmp, bounds, tasks, answers, exact = _solved(seed)
+    lexmp, bounds, tasks, answers, exact = solved_scaled(seed)
     for b, x in answers.items():
         assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
     # The criterion can fail: trying the wrong-signed rows only, a level is missed.

@@ -14,7 +14,7 @@ import fuzz_cases as F
 import lexref
 import numpy as np
 import pytest
-from test_narrow_intervals import both_sides_rule, without_the_rules_of_seed_1226
+from test_narrow_intervals import both_sides_rule, solved_scaled, without_the_rules_of_seed_1226
 
 import hqp
 import hqp.active_set
@@ -329,16 +329,11 @@ def test_rows_left_outside_beyond_their_rounding_are_read_as_slack_rows(monkeypa
     x[0] = -1e-11  # outside by less than its rounding: held either way
     assert R._Structure([level], x, NUM, outside_as_slack=True).h.tolist() == [1e6]
 
-    levels = F.case("scaled", 1224003697)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    tasks = F.to_hqp(levels)
+    _, bounds, tasks, answers, exact = solved_scaled(1224003697)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
-        exact = lexmp.solve(bounds, list(answers.values()))
-        assert exact.certified
-        for b, x in answers.items():
-            assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
         # The criterion can fail: with the structure read as before, level 4 is missed.
         without_the_rules_of_seed_1226(monkeypatch)
         monkeypatch.setattr(R, "_reads_differently", lambda *a: False)
@@ -369,16 +364,11 @@ def test_met_rows_outside_beyond_their_rounding_are_read_as_slack_rows_too(monke
     x[0] = -1e-11  # outside by less than its rounding (2.2e-10): held either way
     assert not R._reads_differently([level], x, NUM)
 
-    levels = F.case("scaled", 1226003904)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    tasks = F.to_hqp(levels)
+    _, bounds, tasks, answers, exact = solved_scaled(1226003904)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
-        exact = lexmp.solve(bounds, list(answers.values()))
-        assert exact.certified
-        for b, x in answers.items():
-            assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
 
         # The criterion can fail: with only held rows compared (the rule of 1224003697),
         # level 0 is missed.
