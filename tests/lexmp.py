@@ -20,6 +20,9 @@ structure was found. Ranks and activities follow the definition (docs/numerics.m
 constants ``SEMANTIC_*`` below), the arithmetic is 50 digits. Guesses come from the double-precision
 reference :mod:`lexref` (its point after each level) and, optionally, from any other double
 points given (a candidate answer only suggests a structure; the certificate is this module's).
+Where no guess leads to a certified optimum (the jumps from structure to structure can cycle),
+a primal active-set method on the same piecewise problem is tried, from the level's feasible
+start, every step stopped at the first lock or breakpoint it meets (:func:`_primal_level`).
 A level whose optimum is 0 needs no multiplier test (nothing is below 0).
 """
 
@@ -380,6 +383,125 @@ def _level(level, locks, held, seg):
     return x, False, MAX_ITER
 
 
+def _primal_level(level, locks):
+    """The level by a primal active-set method (Nocedal & Wright, Alg. 16.3) on the piecewise
+    problem, from the level's feasible start ``locks.x0``: ``(x, certified, iterations)``.
+
+    The fallback of :func:`_level`, whose jumps from one guessed structure to the next can
+    cycle (a narrow interval released inward at one bound, crossed to beyond the other, the
+    locks it moved then held, and back). Here every step goes from the current point towards
+    the minimiser of the current structure and stops at the first lock it would violate or
+    the first bound a level row would cross (a breakpoint of f): that lock is held, that row
+    held on the bound it reached (±2), and the multipliers say where it goes next (out:
+    fitted; in: free). f never increases, so a structure is not met twice but at a degenerate
+    vertex (a step of length 0; cycling there: not certified). The certificate is the same
+    KKT test as :func:`_level`'s, the budget the same ``MAX_ITER`` iterations (steps and
+    releases)."""
+    x = locks.x0
+    n_locks = locks.rows.shape[0]
+    movable = [_norm(locks.rows[i] @ locks.N) > SEMANTIC_RANK_TOL for i in range(n_locks)]
+    scale = 1 + _norm(x)
+    tol = ZERO_RTOL * scale
+    held = {}
+    for i in range(n_locks):
+        y = locks.rows[i] @ x
+        for b, side in ((locks.lo[i], 1), (locks.hi[i], -1)):
+            if movable[i] and i not in held and mp.isfinite(b) and abs(y - b) <= tol:
+                held[i] = side
+    seg = []
+    for i in range(level.rows.shape[0]):
+        side = _side(level, i, x, scale)
+        if level.eq[i]:
+            seg.append(-1)
+        elif side == 0 and _at(level, i, x, -1, scale):
+            seg.append(-2)
+        elif side == 0 and _at(level, i, x, 1, scale):
+            seg.append(2)
+        else:
+            seg.append(side)
+    seen = set()
+    for it in range(MAX_ITER):
+        target, (T, qr, KV) = _solve_structure(level, locks, held, seg)
+        p = target - x
+        if _norm(p) > tol:
+            alpha, block = _ratio_test(level, locks, movable, held, seg, x, p)
+            if alpha == 0:  # a degenerate vertex: the structure changes, the point does not
+                key = (tuple(sorted(held.items())), tuple(seg), "blocked")
+                if key in seen:
+                    return x, False, it + 1  # cycling there
+                seen.add(key)
+            x = x + alpha * p
+            if block is not None:
+                kind, i, side = block
+                if kind == "lock":
+                    held[i] = side
+                else:
+                    seg[i] = 2 * side
+                continue
+        x = target
+        scale = 1 + _norm(x)
+        if not _meets_locks(locks, movable, x, scale):
+            return x, False, it + 1
+        g, gscale, small = _gradient(level, x, scale)
+        if small:
+            return x, True, it + 1
+        lam, stat = _multipliers(qr, T.T @ g, KV)
+        if stat > STAT_RTOL * gscale:
+            return x, False, it + 1
+        key = (tuple(sorted(held.items())), tuple(seg), "stationary")
+        if key in seen:
+            return x, False, it + 1
+        seen.add(key)
+        wrong = _wrong_sign(held, lam, gscale)
+        if wrong is not None:
+            del held[wrong]
+            continue
+        row = _off_bound(seg, lam, n_locks, gscale)
+        if row is None:
+            return x, True, it + 1
+        j, to = row
+        seg[j] = to
+    return x, False, MAX_ITER
+
+
+def _ratio_test(level, locks, movable, held, seg, x, p):
+    """How far along ``p`` from ``x`` (at most 1) no unheld lock is violated and no level row
+    leaves its piece of f (``seg``: below, inside, above its bounds); and what blocks it:
+    ``("lock" | "row", index, side)`` (side −1 lower, +1 upper for a row; the held side of a
+    lock), or None."""
+    alpha, block = mp.mpf(1), None
+    for i in range(locks.rows.shape[0]):
+        if not movable[i] or i in held:
+            continue
+        dy = locks.rows[i] @ p
+        y = locks.rows[i] @ x
+        if dy > 0 and mp.isfinite(locks.hi[i]):
+            a = max((locks.hi[i] - y) / dy, mp.mpf(0))
+            if a < alpha:
+                alpha, block = a, ("lock", i, -1)
+        elif dy < 0 and mp.isfinite(locks.lo[i]):
+            a = max((locks.lo[i] - y) / dy, mp.mpf(0))
+            if a < alpha:
+                alpha, block = a, ("lock", i, 1)
+    for i in range(level.rows.shape[0]):
+        if level.eq[i] or abs(seg[i]) == 2:
+            continue
+        dy = level.rows[i] @ p
+        y = level.rows[i] @ x
+        # the bound the row meets leaving its piece: below → lo (up), inside → lo/hi, above → hi
+        if dy > 0 and seg[i] <= 0:
+            b, side = (level.lo[i], -1) if seg[i] < 0 else (level.hi[i], 1)
+        elif dy < 0 and seg[i] >= 0:
+            b, side = (level.hi[i], 1) if seg[i] > 0 else (level.lo[i], -1)
+        else:
+            continue
+        if mp.isfinite(b):
+            a = max((b - y) / dy, mp.mpf(0))
+            if a < alpha:
+                alpha, block = a, ("row", i, side)
+    return alpha, block
+
+
 def _meets_locks(locks, movable, x, scale) -> bool:
     """Every lock the free space can move is met (to ``FEAS_RTOL``)."""
     tol = FEAS_RTOL * scale
@@ -516,6 +638,10 @@ def _solve(levels, guesses) -> MpLevels:
             if ok:
                 how.append((g_i, its))
                 break
+        if not ok:
+            x, ok, its = _primal_level(level, locks)
+            if ok:
+                how.append(("primal", its))
         if not ok:
             return MpLevels(out, False, _double(x), {"levels": how, "failed_level": k})
         out.append(_full_residual(A, lo, hi, x))

@@ -106,3 +106,79 @@ def test_where_the_reference_is_off_every_backend_meets_the_50_digit_optimum(nam
             sol = hqp.CascadeQP(backend).solve(tasks)
         got = lexmp.exact_residuals(bounds, sol.x)
         assert F.first_wrong_level(got, exact.residuals) is None, backend
+
+
+def test_a_level_whose_guessed_structures_cycle_is_solved_by_the_primal_fallback():
+    """``scaled`` 2812008482 (fuzz seed 2812), wrong on every backend at level 6 against
+    ``lexref``: at level 4 a row of norm 1.4e3 with an interval 6.8e-4 wide (unit) is held at
+    its lower bound with a multiplier that wants it inside; released there, the primal-dual
+    jump puts it beyond its upper bound, holds the locks it moved, and comes back (cycling),
+    from every guessed structure. The primal active set (:func:`lexmp._primal_level`: steps
+    stopped at the first lock or breakpoint) certifies levels 4 and 5, and the whole case:
+    the reference's own point is 1.7e-8 relative high at level 6 (its level 4, 2.3e-12
+    relative high, left level 5 4.6e-10 low), and every backend meets the 50-digit optimum."""
+    bounds = _bounds("scaled", 2812008482)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    assert [how[0] for how in exact.info["levels"][4:6]] == ["primal", "primal"]
+    ref = lexref.solve(bounds)
+    assert ref.certified  # lexref's own certificate accepts its point
+    at_ref = lexmp.exact_residuals(bounds, ref.x)
+    assert F.first_wrong_level(at_ref, exact.residuals) == 6
+    tasks = F.to_hqp(F.case("scaled", 2812008482))
+    for backend in BACKENDS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = hqp.CascadeQP(backend).solve(tasks)
+        got = lexmp.exact_residuals(bounds, sol.x)
+        assert F.first_wrong_level(got, exact.residuals) is None, backend
+
+
+def test_the_primal_fallback_is_needed_there():
+    """The can-fail side of the test above: without the fallback, no guessed structure
+    certifies level 4 of ``scaled`` 2812008482."""
+    bounds = _bounds("scaled", 2812008482)
+    real = lexmp._primal_level
+    try:
+        lexmp._primal_level = lambda level, locks: (locks.x0, False, 0)
+        exact = lexmp.solve(bounds)
+    finally:
+        lexmp._primal_level = real
+    assert not exact.certified
+    assert exact.info["failed_level"] == 4
+
+
+@pytest.mark.parametrize(
+    "name, seed", [("scaled", 2812008482), ("infeasible", 31000145), ("mixed", 31000137)]
+)
+def test_the_primal_fallback_alone_finds_the_same_optima(name, seed, monkeypatch):
+    """Every level by the primal active set alone (no guessed structure certifies): the same
+    level optima as the guesses where they certify, every level certified."""
+    bounds = _bounds(name, seed)
+    usual = lexmp.solve(bounds)
+    monkeypatch.setattr(lexmp, "_level", lambda level, locks, held, seg: (locks.x0, False, 0))
+    primal = lexmp.solve(bounds)
+    assert usual.certified and primal.certified
+    assert all(how[0] == "primal" for how in primal.info["levels"])
+    assert F.first_wrong_level(primal.residuals, usual.residuals) is None
+
+
+def test_the_primal_fallback_alone_on_the_hierarchies_by_hand(monkeypatch):
+    """The two hierarchies whose optima are known by hand (above), every level primal."""
+    monkeypatch.setattr(lexmp, "_level", lambda level, locks, held, seg: (locks.x0, False, 0))
+    inf = np.inf
+    levels = [
+        (np.array([[1.0, 0.0]]), np.array([-inf]), np.array([1.0])),
+        (np.eye(2), np.array([2.0, 1.0]), np.array([2.0, 1.0])),
+        (np.array([[1.0, 1.0]]), np.array([5.0]), np.array([5.0])),
+        (np.array([[0.0, 1.0]]), np.array([3.0]), np.array([inf])),
+    ]
+    exact = lexmp.solve(levels)
+    assert exact.certified and exact.residuals == [0.0, 1.0, 9.0, 4.0]
+    levels = [
+        (np.eye(2), np.zeros(2), np.ones(2)),
+        (np.array([[1.0, 1.0]]), np.array([3.0]), np.array([3.0])),
+        (np.array([[1.0, -1.0]]), np.array([1.0]), np.array([1.0])),
+    ]
+    exact = lexmp.solve(levels)
+    assert exact.certified and exact.residuals == [0.0, 1.0, 1.0]
