@@ -18,10 +18,11 @@ one certifies; cases neither certifies are counted apart and judge nothing.
 Where a solver is *wrong* against ``lexref`` (double precision), the case is settled against the
 50-digit optimum of ``tests/lexmp.py`` (its own lexicographic active-set solve, structures
 suggested by the reference's and the solvers' points) when it certifies itself;
-the criterion stays the same. The exact optimum is then rounded to double and its levels
-evaluated in exact arithmetic: if even that point misses the criterion, no double-precision
-answer need meet it, and a solver no farther than the rounded optimum counts *unrepresentable*
-(neither exact nor wrong; the table lists how far the rounded optimum is).
+the criterion stays the same. The exact optimum (its minimum-norm point, as the solvers') is then
+rounded to double and its levels evaluated in exact arithmetic: if even that point misses the
+criterion, no double-precision answer need meet it, and a solver no farther than the rounded
+optimum counts *unrepresentable* (neither exact nor wrong; the table lists how far the rounded
+optimum is).
 ``--out`` writes one CSV row per case and solver as the run goes, so a run stopped early still
 gives its table (``--table``).
 

@@ -23,7 +23,9 @@ points given (a candidate answer only suggests a structure; the certificate is t
 Where no guess leads to a certified optimum (the jumps from structure to structure can cycle),
 a primal active-set method on the same piecewise problem is tried, from the level's feasible
 start, every step stopped at the first lock or breakpoint it meets (:func:`_primal_level`).
-A level whose optimum is 0 needs no multiplier test (nothing is below 0).
+A level whose optimum is 0 needs no multiplier test (nothing is below 0). After the judged
+levels, the definition's final one (``min ‖x‖²`` over their optimal set: the level
+``(I, 0, 0)``) is solved the same way, and its point is the one returned, rounded to double.
 """
 
 from __future__ import annotations
@@ -67,7 +69,7 @@ GUESS_RTOL = 1e-9
 class MpLevels:
     residuals: list[float]  # ‖w_k‖² per level
     certified: bool  # every level's KKT conditions hold in 50 digits
-    x: np.ndarray  # the last level's optimum (a lexicographic optimum), rounded to double
+    x: np.ndarray  # the minimum-norm lexicographic optimum (else the last level's), rounded
     info: dict = field(default_factory=dict)  # which guess certified each level, iterations
 
 
@@ -624,29 +626,39 @@ def _unit_level(A, lo, hi):
 
 def _solve(levels, guesses) -> MpLevels:
     n = np.atleast_2d(levels[0][0]).shape[1]
-    xs = _replay(levels)
+    final = (np.eye(n), np.zeros(n), np.zeros(n))  # the definition's last level: min ‖x‖²
+    xs = _replay([*levels, final])
     locks = _Locks(_zeros(0, n), [], [], _zeros(n), _eye(n))
     out, how = [], []
     x = locks.x0
     for k, (A, lo, hi) in enumerate(levels):
         A = np.atleast_2d(np.asarray(A, float)).reshape(-1, n)
         level = _unit_level(A, lo, hi)
-        ok = False
-        for g_i, xg in enumerate([xs[k], *guesses]):
-            held, seg = _structure(level, locks, xg)
-            x, ok, its = _level(level, locks, held, seg)
-            if ok:
-                how.append((g_i, its))
-                break
-        if not ok:
-            x, ok, its = _primal_level(level, locks)
-            if ok:
-                how.append(("primal", its))
+        x, ok, its = _solve_level(level, locks, [xs[k], *guesses])
         if not ok:
             return MpLevels(out, False, _double(x), {"levels": how, "failed_level": k})
+        how.append(its)
         out.append(_full_residual(A, lo, hi, x))
         locks = _next_locks(level, locks, x)
-    return MpLevels(out, True, _double(x), {"levels": how})
+    # The point: the minimum-norm one of the last level's optimal set (docs/cascade.md), the
+    # one the solvers return; where that level does not certify, the last level's optimum.
+    x_norm, ok, its = _solve_level(_unit_level(*final), locks, [xs[-1], *guesses])
+    info = {"levels": how, "minimum_norm": its if ok else None}
+    return MpLevels(out, True, _double(x_norm if ok else x), info)
+
+
+def _solve_level(level, locks, starts):
+    """The level's optimum from the structures of the double points ``starts`` in turn, then
+    by the primal fallback: ``(x, certified, how)`` (which start, or ``"primal"``, and the
+    iterations)."""
+    x = locks.x0
+    for g_i, xg in enumerate(starts):
+        held, seg = _structure(level, locks, xg)
+        x, ok, its = _level(level, locks, held, seg)
+        if ok:
+            return x, True, (g_i, its)
+    x, ok, its = _primal_level(level, locks)
+    return x, ok, ("primal", its)
 
 
 def _next_locks(level, locks, x) -> _Locks:

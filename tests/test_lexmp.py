@@ -182,3 +182,30 @@ def test_the_primal_fallback_alone_on_the_hierarchies_by_hand(monkeypatch):
     ]
     exact = lexmp.solve(levels)
     assert exact.certified and exact.residuals == [0.0, 1.0, 1.0]
+
+
+def test_the_50_digit_point_is_the_minimum_norm_optimum():
+    """The definition's last level minimises ‖x‖² over the optimal set: x₀ + x₁ = 2 leaves a
+    line of optima, and the point is (1, 1). (Here the level's own iteration, which moves
+    only along what its rows see, ends there too; the case below is where it does not.)"""
+    levels = [(np.array([[1.0, 1.0]]), np.array([2.0]), np.array([2.0]))]
+    exact = lexmp.solve(levels)
+    assert exact.certified and exact.residuals == [0.0]
+    assert np.array_equal(exact.x, [1.0, 1.0])
+
+
+def test_every_backend_returns_the_rounded_minimum_norm_optimum_beyond_double_precision():
+    """``scaled`` 2213006724: no double meets level 5 to the criterion (a row of norm 2.7e6 at
+    ‖ẏ‖ = 5.7e6). Every backend's answer is the 50-digit minimum-norm optimum rounded to
+    double, to the bit; the last level's own optimum (‖x‖ = 6.5e6, before the final level)
+    rounds elsewhere, and the benchmark had judged the backends against it."""
+    bounds = _bounds("scaled", 2213006724)
+    exact = lexmp.solve(bounds)
+    assert exact.certified and exact.info["minimum_norm"] is not None
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, exact.x), exact.residuals) == 5
+    tasks = F.to_hqp(F.case("scaled", 2213006724))
+    for backend in BACKENDS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = hqp.CascadeQP(backend).solve(tasks)
+        assert np.array_equal(sol.x, exact.x), backend
