@@ -194,18 +194,35 @@ def test_the_50_digit_point_is_the_minimum_norm_optimum():
     assert np.array_equal(exact.x, [1.0, 1.0])
 
 
-def test_every_backend_returns_the_rounded_minimum_norm_optimum_beyond_double_precision():
+def test_every_backend_returns_the_rounded_minimum_norm_optimum_beyond_double_precision(
+    monkeypatch,
+):
     """``scaled`` 2213006724: no double meets level 5 to the criterion (a row of norm 2.7e6 at
-    ‖ẏ‖ = 5.7e6). Every backend's answer is the 50-digit minimum-norm optimum rounded to
-    double, to the bit; the last level's own optimum (‖x‖ = 6.5e6, before the final level)
-    rounds elsewhere, and the benchmark had judged the backends against it."""
+    ‖ẏ‖ = 5.7e6). Every backend's refined answer is the 50-digit minimum-norm optimum rounded
+    to double, to the bit; the last level's own optimum (‖x‖ = 6.5e6, before the final level)
+    rounds elsewhere, and the benchmark had judged the backends against it. The search among
+    the neighbouring doubles (hqp/last_place.py) then moves one component 6 units: level 5
+    4× lower than at the rounded optimum, no level worse beyond a tie."""
+    import hqp.cascade
+    from hqp.hierarchy import stack
+    from hqp.level_order import better_nowhere_worse, level_values
+
     bounds = _bounds("scaled", 2213006724)
     exact = lexmp.solve(bounds)
     assert exact.certified and exact.info["minimum_norm"] is not None
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, exact.x), exact.residuals) == 5
     tasks = F.to_hqp(F.case("scaled", 2213006724))
+    stacked = [stack(level, exact.x.size) for level in tasks]
+    scale = float(np.linalg.norm(exact.x))
+    searched = {}
     for backend in BACKENDS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            sol = hqp.CascadeQP(backend).solve(tasks)
+            searched[backend] = hqp.CascadeQP(backend).solve(tasks).x
+            with monkeypatch.context() as mp:
+                mp.setattr(hqp.cascade, "search_last_places", lambda levels, x: x)
+                sol = hqp.CascadeQP(backend).solve(tasks)
         assert np.array_equal(sol.x, exact.x), backend
+    f_rounded = level_values(stacked, exact.x)
+    for backend, x in searched.items():
+        assert better_nowhere_worse(stacked, level_values(stacked, x), f_rounded, scale), backend
