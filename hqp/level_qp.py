@@ -86,21 +86,7 @@ def solve_level_qp(p: LsiProblem, v0: np.ndarray, solver, level: int) -> LevelAn
         v, ok, n_calls = backend_attempt(p, v0, solver, solver.backend, level)
         calls += n_calls
         if ok:
-            # The KKT test is normwise: blind to a row 1e-8 lighter than its neighbours. The
-            # active-set method, warm-started here, judges by the objective itself: it stops
-            # at once at a true optimum and otherwise moves to one. A backend whose answer
-            # varies between identical calls does not seed it: the start is then the level's
-            # own feasible point, so the answer is the same bits every time.
-            start = v0 if solver.backend in NONDETERMINISTIC_BACKENDS else v
-            better, ok_better = active_set.solve(p, start, num)
-            if start is v0 and not (ok_better and p.objective(better) <= p.objective(v)):
-                better, ok_better = active_set.solve(p, v, num)
-            if not ok_better:
-                return LevelAnswer(_canonical(p, v, num), True, calls)
-            if active_set.significant_gain(p, v, better, num):
-                reason = f"{solver.backend} answer not optimal; improved by hqp active set"
-                return LevelAnswer(_canonical(p, better, num), True, calls, reason)
-            return LevelAnswer(_canonical(p, better, num), True, calls)  # same optimum
+            return _certified(p, v, v0, solver, calls)
         if solver.backend not in NONDETERMINISTIC_BACKENDS:  # not a start: see above
             keep(v)
         reasons.append(f"{solver.backend} answer not certified optimal")
@@ -126,6 +112,66 @@ def solve_level_qp(p: LsiProblem, v0: np.ndarray, solver, level: int) -> LevelAn
         keep(v)
     reasons.append("no certified answer: best feasible point kept")
     return LevelAnswer(best, False, calls, "; ".join(reasons))
+
+
+def _certified(p: LsiProblem, v, v0, solver, calls: int) -> LevelAnswer:
+    """The answer from a backend's certified ``v``.
+
+    The KKT test is normwise: blind to a row 1e-8 lighter than its neighbours. The active-set
+    method, warm-started here, judges by the objective itself: it stops at once at a true
+    optimum and otherwise moves to one. A backend whose answer varies between identical calls
+    does not seed it: the start is then the level's own feasible point, so the answer is the
+    same bits every time. Last, an answer outside a bound beyond round-off is replaced
+    (:func:`_inside_to_roundoff`)."""
+    num: CascadeNumerics = solver.numerics
+    start = v0 if solver.backend in NONDETERMINISTIC_BACKENDS else v
+    better, ok_better = active_set.solve(p, start, num)
+    if start is v0 and not (ok_better and p.objective(better) <= p.objective(v)):
+        better, ok_better = active_set.solve(p, v, num)
+    reason = None
+    if not ok_better:
+        answer = _canonical(p, v, num)
+    else:
+        if active_set.significant_gain(p, v, better, num):
+            reason = f"{solver.backend} answer not optimal; improved by hqp active set"
+        answer = _canonical(p, better, num)  # (else the same optimum)
+    inside = _inside_to_roundoff(p, answer, v0, num)
+    if inside is not None:
+        answer = inside
+        reason = (
+            f"{solver.backend} answer outside a bound beyond round-off; "
+            "solved by hqp active set from the level's feasible point"
+        )
+    return LevelAnswer(answer, True, calls, reason)
+
+
+def _inside_to_roundoff(p: LsiProblem, v, v0, num: CascadeNumerics):
+    """hqp's active set from the level's feasible point ``v0``, certified and meeting every
+    row to the round-off of its own terms, where the certified answer ``v`` does not (else
+    None).
+
+    The certificate accepts a violation of ``feasibility_tol`` (relative to ``‖ẏ‖``, the
+    accuracy of an iterative backend's answer); ``lstsq_rcond`` of a row's own terms
+    (``offset + |M_i|·|v|``, the ratio test's round-off) is what an exact point leaves. Where
+    the rows the answer holds are nearly but not exactly consistent, the gap between the two
+    buys a long move: OSQP's answer to the final stage of fuzz ``near-singular`` 1224003874
+    held seven rows of a six-dimensional space, 1.45e-6 outside two of them (0.93 of the
+    tolerance at ``‖ẏ‖`` = 1.6e6) and 18 away from the exact optimum (the start itself, where
+    all seven are met); a level-3 row went 3.3e-6 outside, and the refinement read the far
+    vertex (two held rows at their other bound): level 7 came out 6e-6 relative high. The
+    active set moves by ratio tests, which stop on a bound to round-off."""
+    if _meets_rows(p, v, num) or not _meets_rows(p, v0, num):
+        return None
+    other, ok = active_set.solve(p, v0, num)
+    if not ok:
+        return None
+    other = _canonical(p, other, num)
+    return other if _meets_rows(p, other, num) else None
+
+
+def _meets_rows(p: LsiProblem, v, num: CascadeNumerics) -> bool:
+    """Is every row met to the round-off of its own terms (``lstsq_rcond`` of them)?"""
+    return p.feasible(v, num.lstsq_rcond)
 
 
 def _canonical(p: LsiProblem, v: np.ndarray, num: CascadeNumerics) -> np.ndarray:

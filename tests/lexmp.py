@@ -369,6 +369,12 @@ def _level(level, locks, held, seg):
         if stat > STAT_RTOL * gscale:
             return x, False, it + 1
         wrong = _wrong_sign(held, lam, gscale)
+        if wrong is not None and qr is not None and qr[3] < len(qr[4]):
+            # Dependent held rows (a degenerate vertex): λ is not unique, and a basic one with
+            # a wrong sign proves nothing; look for a sign-correct one before releasing.
+            signed = _signed_multipliers(qr, T.T @ g, held, n_locks, gscale)
+            if signed is not None:
+                lam, wrong = signed, None
         if wrong is not None:
             del held[wrong]
             continue
@@ -452,6 +458,67 @@ def _multipliers(qr, g, KV):
             for j, v in zip(perm[:r], _back(R[:r, :r], qg[:r]), strict=True):
                 lam[hold[j]] = v
     return lam, _norm(KV.T @ g)
+
+
+def _signed_multipliers(qr, g, held, n_locks, gscale):
+    """Multipliers of sign-correct ``λ`` on dependent held rows, or None if there are none.
+
+    ``Hᵀλ = g`` (in the held rows' span, as :func:`_multipliers`) with ``side · λ_i ≥ 0`` for
+    every held lock and ``λ`` free for level rows on a bound: a non-negative least squares
+    (Lawson & Hanson) in 50 digits, accepted when its residual is below ``STAT_RTOL`` of the
+    gradient's terms. With more held rows than the free space has directions (a degenerate
+    vertex: four locks through one point of a 3-dimensional space) the basic solution of
+    :func:`_multipliers` sets one multiplier to 0 and can give another the wrong sign where a
+    sign-correct combination exists; releasing that lock left the vertex and every guess
+    failed (fuzz ``near-singular`` 2712008141, level 7)."""
+    Q, R, perm, r, hold = qr
+    b = (Q.T @ g)[:r]
+    side = [held[hold[j]] if hold[j] < n_locks else 0 for j in perm]  # 0: sign free
+    C = R[:r, :] * np.array([s if s else 1 for s in side], dtype=object)[None, :]
+    free = {j for j, s in enumerate(side) if s == 0}
+    tol = STAT_RTOL * gscale
+    mu = _nnls(C, b, free, tol)
+    if mu is None or _norm(C @ mu - b) > tol:
+        return None
+    pairs = enumerate(zip(perm, side, strict=True))
+    return {hold[j]: (s if s else 1) * mu[c] for c, (j, s) in pairs}
+
+
+def _nnls(C, b, free, tol):
+    """``min ‖C μ − b‖`` with ``μ_j ≥ 0`` for ``j`` not in ``free`` (Lawson & Hanson's active
+    set, 50 digits); None if it does not settle within ``MAX_ITER`` steps."""
+    h = C.shape[1]
+    inside, mu = set(free), _zeros(h)
+
+    def solve_on(cols):
+        s = _zeros(h)
+        if cols:
+            s[cols] = _lstsq(C[:, cols], b)
+        return s
+
+    mu = solve_on(sorted(inside))
+    for _ in range(MAX_ITER):
+        w = C.T @ (b - C @ mu)
+        out = [j for j in range(h) if j not in inside and w[j] > tol]
+        if not out:
+            return mu
+        inside.add(max(out, key=lambda j: w[j]))
+        for _ in range(h + 1):
+            cols = sorted(inside)
+            s = solve_on(cols)
+            bad = [j for j in cols if j not in free and s[j] <= 0]
+            if not bad:
+                mu = s
+                break
+            alpha = min((mu[j] / (mu[j] - s[j]) if mu[j] != s[j] else mp.mpf(0)) for j in bad)
+            mu = mu + alpha * (s - mu)
+            inside -= {j for j in cols if j not in free and mu[j] <= 0}
+            for j in range(h):
+                if j not in inside:
+                    mu[j] = mp.mpf(0)
+        else:
+            return None
+    return None
 
 
 def _wrong_sign(held, lam, gscale):

@@ -106,3 +106,54 @@ def test_where_the_reference_is_off_every_backend_meets_the_50_digit_optimum(nam
             sol = hqp.CascadeQP(backend).solve(tasks)
         got = lexmp.exact_residuals(bounds, sol.x)
         assert F.first_wrong_level(got, exact.residuals) is None, backend
+
+
+def test_a_degenerate_vertex_is_certified_by_a_sign_correct_multiplier(monkeypatch):
+    """``near-singular`` 2712008141, level 7: four locks through the optimum in a free space of
+    three directions. The basic multipliers of the dependent held rows have a wrong sign where
+    a sign-correct combination exists; releasing that lock left the vertex, and the 50-digit
+    solve certified nothing (every backend then counted wrong against lexref alone). With a
+    non-negative least squares on dependent held rows it certifies, the reference's point
+    (evaluated exactly) misses level 7 by 1.1e-7 relative, and every backend meets it."""
+    bounds = _bounds("near-singular", 2712008141)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    ref = lexref.solve(bounds)
+    assert ref.certified  # certified in double, and off: its levels 0-5 violated by round-off
+    at_ref = lexmp.exact_residuals(bounds, ref.x)
+    assert F.first_wrong_level(at_ref, exact.residuals) == 7
+    tasks = F.to_hqp(F.case("near-singular", 2712008141))
+    for backend in BACKENDS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = hqp.CascadeQP(backend).solve(tasks)
+        got = lexmp.exact_residuals(bounds, sol.x)
+        assert F.first_wrong_level(got, exact.residuals) is None, backend
+    # the rule before: the basic multipliers only
+    monkeypatch.setattr(lexmp, "_signed_multipliers", lambda *args: None)
+    assert not lexmp.solve(bounds).certified
+
+
+def test_sign_correct_multipliers_of_a_degenerate_vertex():
+    """Three locks ``r·x ≤ 0`` through the origin of the plane, ``a = (1, 0)``, ``m = (0, 1)``,
+    ``e = 0.999 · (−0.6, 0.8)`` (shorter, so that the pivots are ``a, m``), and
+    ``∇f = (0.6, −2)``: the basic multipliers on ``a, m`` give ``a`` the wrong sign (+0.6 at
+    an upper bound); ``−∇f`` lies in the cone of ``m`` and ``e``, and the non-negative least
+    squares finds that combination (``λ_a = 0``)."""
+    mp = pytest.importorskip("mpmath")
+    with mp.workdps(lexmp.DIGITS):
+        e = [mp.mpf("-0.5994"), mp.mpf("0.7992")]
+        H = np.array([[mp.mpf(1), mp.mpf(0)], [mp.mpf(0), mp.mpf(1)], e], dtype=object)
+        g = np.array([mp.mpf("0.6"), mp.mpf(-2)], dtype=object)
+        Q, R, perm, r = lexmp._qrp(H.T, lexmp.SEMANTIC_RANK_TOL)
+        assert r == 2 and list(perm[:2]) == [0, 1]  # the pivots a, m: dependent rows held
+        held = {0: -1, 1: -1, 2: -1}
+        qr = (Q, R, perm, r, [0, 1, 2])
+        basic, _ = lexmp._multipliers(qr, g, lexmp._zeros(2, 0))
+        assert basic[0] > 0  # the wrong sign at an upper bound
+        assert lexmp._wrong_sign(held, basic, mp.mpf(1)) == 0
+        lam = lexmp._signed_multipliers(qr, g, held, 3, mp.mpf(1))
+        assert lam is not None and all(v <= 0 for v in lam.values())
+        assert abs(lam[0]) < mp.mpf(10) ** -40
+        residual = g - sum((lam[i] * H[i] for i in range(3)), lexmp._zeros(2))
+        assert lexmp._norm(residual) < mp.mpf(10) ** -40

@@ -59,6 +59,11 @@ def test_scaled_2026006932_meets_the_50_digit_optimum(monkeypatch):
     # once a narrow interval is taken as active at both bounds too (with the nearer-bound rule
     # of hqp.active_set.active_rows the case is met even with the normwise scale:
     # docs/numerics.md §6, 2026-12-24).
+    # And with the replacement of answers outside a bound beyond round-off (hqp.level_qp,
+    # docs/numerics.md §2 step 4) the case is met even then: that rule is reverted too.
+    import hqp.level_qp
+
     monkeypatch.setattr(LsiProblem, "own_scale", LsiProblem.row_scale)
     monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
+    monkeypatch.setattr(hqp.level_qp, "_inside_to_roundoff", lambda *args: None)
     assert not _exact_everywhere("quadprog")
