@@ -120,7 +120,9 @@ def test_a_level_whose_guessed_structures_cycle_is_solved_by_the_primal_fallback
     bounds = _bounds("scaled", 2812008482)
     exact = lexmp.solve(bounds)
     assert exact.certified
-    assert [how[0] for how in exact.info["levels"][4:6]] == ["primal", "primal"]
+    # level 4 by the fallback (level 5 too, before the sign-correct multipliers of dependent
+    # held rows: since those, a guessed structure certifies it)
+    assert exact.info["levels"][4][0] == "primal"
     ref = lexref.solve(bounds)
     assert ref.certified  # lexref's own certificate accepts its point
     at_ref = lexmp.exact_residuals(bounds, ref.x)
@@ -249,8 +251,10 @@ def test_a_degenerate_vertex_is_certified_by_a_sign_correct_multiplier(monkeypat
             sol = hqp.CascadeQP(backend).solve(tasks)
         got = lexmp.exact_residuals(bounds, sol.x)
         assert F.first_wrong_level(got, exact.residuals) is None, backend
-    # the rule before: the basic multipliers only
+    # the rule before: the basic multipliers only (and no primal fallback, which certifies
+    # level 7 from the feasible start as well)
     monkeypatch.setattr(lexmp, "_signed_multipliers", lambda *args: None)
+    monkeypatch.setattr(lexmp, "_primal_level", lambda level, locks: (locks.x0, False, 0))
     assert not lexmp.solve(bounds).certified
 
 
