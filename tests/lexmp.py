@@ -373,22 +373,30 @@ def _level(level, locks, held, seg):
         lam, stat = _multipliers(qr, T.T @ g, KV)
         if stat > STAT_RTOL * gscale:
             return x, False, it + 1
-        wrong = _wrong_sign(held, lam, gscale)
-        if wrong is not None and qr is not None and qr[3] < len(qr[4]):
-            # Dependent held rows (a degenerate vertex): λ is not unique, and a basic one with
-            # a wrong sign proves nothing; look for a sign-correct one before releasing.
-            signed = _signed_multipliers(qr, T.T @ g, held, n_locks, gscale)
-            if signed is not None:
-                lam, wrong = signed, None
-        if wrong is not None:
-            del held[wrong]
-            continue
-        row = _off_bound(seg, lam, n_locks, gscale)
-        if row is None:
+        if _dual_step(held, seg, lam, qr, T.T @ g, n_locks, gscale) == "optimal":
             return x, True, it + 1
-        j, to = row
-        seg[j] = to
     return x, False, MAX_ITER
+
+
+def _dual_step(held, seg, lam, qr, Tg, n_locks, gscale) -> str:
+    """At a stationary point with multipliers ``lam``: release the held lock whose multiplier
+    has the most wrong sign (``"released"``), else move the held level row whose multiplier
+    does not vanish (``"moved"``), else ``"optimal"``. Where the held rows are dependent (a
+    degenerate vertex) λ is not unique, and a basic one with a wrong sign proves nothing: a
+    sign-correct one is looked for before any lock is released."""
+    wrong = _wrong_sign(held, lam, gscale)
+    if wrong is not None and qr is not None and qr[3] < len(qr[4]):
+        signed = _signed_multipliers(qr, Tg, held, n_locks, gscale)
+        if signed is not None:
+            lam, wrong = signed, None
+    if wrong is not None:
+        del held[wrong]
+        return "released"
+    row = _off_bound(seg, lam, n_locks, gscale)
+    if row is None:
+        return "optimal"
+    seg[row[0]] = row[1]
+    return "moved"
 
 
 def _primal_level(level, locks):
@@ -460,15 +468,8 @@ def _primal_level(level, locks):
         if key in seen:
             return x, False, it + 1
         seen.add(key)
-        wrong = _wrong_sign(held, lam, gscale)
-        if wrong is not None:
-            del held[wrong]
-            continue
-        row = _off_bound(seg, lam, n_locks, gscale)
-        if row is None:
+        if _dual_step(held, seg, lam, qr, T.T @ g, n_locks, gscale) == "optimal":
             return x, True, it + 1
-        j, to = row
-        seg[j] = to
     return x, False, MAX_ITER
 
 

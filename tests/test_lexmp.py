@@ -28,6 +28,16 @@ def _bounds(name, seed):
     return F.to_bounds(levels, F.n_vars(levels))
 
 
+def _every_backend_meets(tasks, bounds, exact) -> None:
+    """Every backend's answer meets every level of the 50-digit optimum ``exact``."""
+    for backend in BACKENDS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = hqp.CascadeQP(backend).solve(tasks)
+        got = lexmp.exact_residuals(bounds, sol.x)
+        assert F.first_wrong_level(got, exact.residuals) is None, backend
+
+
 def test_a_two_variable_hierarchy_by_hand():
     """x₀ ≤ 1; then x₀ = 2, x₁ = 1 (x₀ held at its bound: ‖w‖² = 1); then x₀ + x₁ = 5, with
     nothing left free (‖w‖² = (2 − 5)² = 9); then x₁ ≥ 3, against the pinned x₁ = 1 (4)."""
@@ -100,12 +110,7 @@ def test_where_the_reference_is_off_every_backend_meets_the_50_digit_optimum(nam
     at_ref = lexmp.exact_residuals(bounds, ref.x)
     assert F.first_wrong_level(at_ref, exact.residuals) == level
     tasks = F.to_hqp(F.case(name, seed))
-    for backend in BACKENDS:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sol = hqp.CascadeQP(backend).solve(tasks)
-        got = lexmp.exact_residuals(bounds, sol.x)
-        assert F.first_wrong_level(got, exact.residuals) is None, backend
+    _every_backend_meets(tasks, bounds, exact)
 
 
 def test_a_level_whose_guessed_structures_cycle_is_solved_by_the_primal_fallback():
@@ -128,12 +133,7 @@ def test_a_level_whose_guessed_structures_cycle_is_solved_by_the_primal_fallback
     at_ref = lexmp.exact_residuals(bounds, ref.x)
     assert F.first_wrong_level(at_ref, exact.residuals) == 6
     tasks = F.to_hqp(F.case("scaled", 2812008482))
-    for backend in BACKENDS:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sol = hqp.CascadeQP(backend).solve(tasks)
-        got = lexmp.exact_residuals(bounds, sol.x)
-        assert F.first_wrong_level(got, exact.residuals) is None, backend
+    _every_backend_meets(tasks, bounds, exact)
 
 
 def test_the_primal_fallback_is_needed_there():
@@ -245,12 +245,7 @@ def test_a_degenerate_vertex_is_certified_by_a_sign_correct_multiplier(monkeypat
     at_ref = lexmp.exact_residuals(bounds, ref.x)
     assert F.first_wrong_level(at_ref, exact.residuals) == 7
     tasks = F.to_hqp(F.case("near-singular", 2712008141))
-    for backend in BACKENDS:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sol = hqp.CascadeQP(backend).solve(tasks)
-        got = lexmp.exact_residuals(bounds, sol.x)
-        assert F.first_wrong_level(got, exact.residuals) is None, backend
+    _every_backend_meets(tasks, bounds, exact)
     # the rule before: the basic multipliers only (and no primal fallback, which certifies
     # level 7 from the feasible start as well)
     monkeypatch.setattr(lexmp, "_signed_multipliers", lambda *args: None)
