@@ -23,6 +23,21 @@ lexmp = pytest.importorskip("lexmp")
 BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
 
 
+#: x₀ ≤ 1; then x₀ = 2, x₁ = 1; then x₀ + x₁ = 5; then x₁ ≥ 3 (optima 0, 1, 9, 4 at (1, 1)).
+TWO_VARIABLES_BY_HAND = [
+    (np.array([[1.0, 0.0]]), np.array([-np.inf]), np.array([1.0])),
+    (np.eye(2), np.array([2.0, 1.0]), np.array([2.0, 1.0])),
+    (np.array([[1.0, 1.0]]), np.array([5.0]), np.array([5.0])),
+    (np.array([[0.0, 1.0]]), np.array([3.0]), np.array([np.inf])),
+]
+#: 0 ≤ x ≤ 1 (locks); x₀ + x₁ = 3; x₀ − x₁ = 1 (optima 0, 1, 1).
+LOCK_RELEASED_BY_HAND = [
+    (np.eye(2), np.zeros(2), np.ones(2)),
+    (np.array([[1.0, 1.0]]), np.array([3.0]), np.array([3.0])),
+    (np.array([[1.0, -1.0]]), np.array([1.0]), np.array([1.0])),
+]
+
+
 def _bounds(name, seed):
     levels = F.case(name, seed)
     return F.to_bounds(levels, F.n_vars(levels))
@@ -41,13 +56,7 @@ def _every_backend_meets(tasks, bounds, exact) -> None:
 def test_a_two_variable_hierarchy_by_hand():
     """x₀ ≤ 1; then x₀ = 2, x₁ = 1 (x₀ held at its bound: ‖w‖² = 1); then x₀ + x₁ = 5, with
     nothing left free (‖w‖² = (2 − 5)² = 9); then x₁ ≥ 3, against the pinned x₁ = 1 (4)."""
-    inf = np.inf
-    levels = [
-        (np.array([[1.0, 0.0]]), np.array([-inf]), np.array([1.0])),
-        (np.eye(2), np.array([2.0, 1.0]), np.array([2.0, 1.0])),
-        (np.array([[1.0, 1.0]]), np.array([5.0]), np.array([5.0])),
-        (np.array([[0.0, 1.0]]), np.array([3.0]), np.array([inf])),
-    ]
+    levels = TWO_VARIABLES_BY_HAND
     exact = lexmp.solve(levels)
     assert exact.certified
     assert exact.residuals == [0.0, 1.0, 9.0, 4.0]
@@ -57,11 +66,7 @@ def test_a_two_variable_hierarchy_by_hand():
 def test_a_lock_held_by_a_lower_level_and_released_where_it_does_not_bind():
     """Level 0: 0 ≤ x₀ ≤ 1 and 0 ≤ x₁ ≤ 1 (met, so locks); level 1: x₀ + x₁ = 3 wants both at
     their upper bounds (‖w‖² = 1); level 2: x₀ − x₁ = 1 has no freedom left (‖w‖² = 1)."""
-    levels = [
-        (np.eye(2), np.zeros(2), np.ones(2)),
-        (np.array([[1.0, 1.0]]), np.array([3.0]), np.array([3.0])),
-        (np.array([[1.0, -1.0]]), np.array([1.0]), np.array([1.0])),
-    ]
+    levels = LOCK_RELEASED_BY_HAND
     exact = lexmp.solve(levels)
     assert exact.certified
     assert exact.residuals == [0.0, 1.0, 1.0]
@@ -168,20 +173,10 @@ def test_the_primal_fallback_alone_finds_the_same_optima(name, seed, monkeypatch
 def test_the_primal_fallback_alone_on_the_hierarchies_by_hand(monkeypatch):
     """The two hierarchies whose optima are known by hand (above), every level primal."""
     monkeypatch.setattr(lexmp, "_level", lambda level, locks, held, seg: (locks.x0, False, 0))
-    inf = np.inf
-    levels = [
-        (np.array([[1.0, 0.0]]), np.array([-inf]), np.array([1.0])),
-        (np.eye(2), np.array([2.0, 1.0]), np.array([2.0, 1.0])),
-        (np.array([[1.0, 1.0]]), np.array([5.0]), np.array([5.0])),
-        (np.array([[0.0, 1.0]]), np.array([3.0]), np.array([inf])),
-    ]
+    levels = TWO_VARIABLES_BY_HAND
     exact = lexmp.solve(levels)
     assert exact.certified and exact.residuals == [0.0, 1.0, 9.0, 4.0]
-    levels = [
-        (np.eye(2), np.zeros(2), np.ones(2)),
-        (np.array([[1.0, 1.0]]), np.array([3.0]), np.array([3.0])),
-        (np.array([[1.0, -1.0]]), np.array([1.0]), np.array([1.0])),
-    ]
+    levels = LOCK_RELEASED_BY_HAND
     exact = lexmp.solve(levels)
     assert exact.certified and exact.residuals == [0.0, 1.0, 1.0]
 
