@@ -44,9 +44,15 @@ def better_nowhere_worse(levels: list[StackedLevel], fa, fb, scale: float) -> bo
 
 def _tie(level: StackedLevel, a: float, b: float, scale: float) -> float:
     """The band under which two values of a level's ‖w_k‖² are equal: the rounding of ẏ
-    (``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``) or a tenth of the exactness criterion."""
+    (:func:`rounding_band`) or a tenth of the exactness criterion."""
+    return max(rounding_band(level, scale), TIE_FRACTION * (EXACT_ATOL + EXACT_RTOL * min(a, b)))
+
+
+def rounding_band(level: StackedLevel, scale: float) -> float:
+    """``(LAST_PLACE_FRACTION · eps · ‖J_k‖ · ‖ẏ‖)²``: below it a change of the level's ‖w_k‖²
+    is the rounding of ẏ itself (``scale``: ``‖ẏ‖``)."""
     ulp = LAST_PLACE_FRACTION * np.finfo(float).eps * stack_norm(level.J) * scale
-    return max(ulp * ulp, TIE_FRACTION * (EXACT_ATOL + EXACT_RTOL * min(a, b)))
+    return ulp * ulp
 
 
 def stack_norm(A: np.ndarray) -> float:

@@ -26,10 +26,9 @@ import numpy as np
 from .active_set import graded_lstsq, row_norms
 from .exact import exact_interval_residuals, exact_residuals
 from .hierarchy import StackedLevel
-from .level_order import level_value, level_values, lex_order, stack_norm
+from .level_order import level_value, level_values, lex_order, rounding_band, stack_norm
 from .numerics import (
     INWARD_ROUNDINGS,
-    LAST_PLACE_FRACTION,
     MAX_ADDED_HOLDS,
     CascadeNumerics,
     numerical_rank,
@@ -220,8 +219,7 @@ def _no_level_worse_anywhere(levels: list[StackedLevel], x, candidate) -> bool:
     within ``(n · eps · ‖J_k‖ · ‖ẏ‖)²`` of their rows' rounding."""
     scale = float(np.linalg.norm(x))
     for level in levels:
-        band = LAST_PLACE_FRACTION * np.finfo(float).eps * stack_norm(level.J) * scale
-        if level_value(level, candidate) > level_value(level, x) + band * band:
+        if level_value(level, candidate) > level_value(level, x) + rounding_band(level, scale):
             return False
     return True
 
