@@ -36,6 +36,19 @@ def _bounds(name, seed):
     return F.to_bounds(levels, F.n_vars(levels))
 
 
+def _osqp_meets_the_50_digit_optimum(lexmp, seed):
+    """``scaled`` case ``seed`` on osqp (skipped without it): its bounds and the certified
+    50-digit optimum, every level of which osqp's answer meets."""
+    if "osqp" not in BACKENDS:
+        pytest.skip("osqp not installed")
+    bounds = _bounds("scaled", seed)
+    sol = _solve("scaled", seed, "osqp")
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    return bounds, exact
+
+
 def _normwise_resolution(delta, x):
     """The rule before 2026-12-24: a correction below ``n · eps · ‖ẏ‖`` is within the last
     places of ẏ (hqp.refine._below_resolution is componentwise)."""
@@ -225,13 +238,7 @@ def test_met_rows_the_inward_step_pushes_out_are_aimed_inside_too(monkeypatch):
     pushed another met row out by 4e-14 and was refused; that row is now aimed inside too
     (docs/numerics.md §2 step 10), and every level meets the 50-digit optimum."""
     lexmp = pytest.importorskip("lexmp")
-    if "osqp" not in BACKENDS:
-        pytest.skip("osqp not installed")
-    bounds = _bounds("scaled", 2213006725)
-    sol = _solve("scaled", 2213006725, "osqp")
-    exact = lexmp.solve(bounds, [sol.x])
-    assert exact.certified
-    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    bounds, exact = _osqp_meets_the_50_digit_optimum(lexmp, 2213006725)
     # The criterion can fail: with no row added to the aimed ones, level 3 is missed (with the
     # normwise resolution of ẏ: the componentwise one applies the refinement's own correction
     # here before the last step, and that meets level 3 too).
@@ -290,15 +297,9 @@ def test_the_second_refinement_step_is_judged_as_rounding(monkeypatch):
     It corrects the first step's own rounding, below ``n · eps · ‖ẏ‖``, and is judged as such
     a correction: kept only where it makes a level better before any is worse."""
     lexmp = pytest.importorskip("lexmp")
-    if "osqp" not in BACKENDS:
-        pytest.skip("osqp not installed")
     import hqp.refine
 
-    bounds = _bounds("scaled", 2712008258)
-    sol = _solve("scaled", 2712008258, "osqp")
-    exact = lexmp.solve(bounds, [sol.x])
-    assert exact.certified
-    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    bounds, exact = _osqp_meets_the_50_digit_optimum(lexmp, 2712008258)
     # The criterion can fail: the componentwise resolution for every step misses level 5.
     without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(hqp.refine, "_below_normwise_resolution", hqp.refine._below_resolution)
