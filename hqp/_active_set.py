@@ -18,6 +18,7 @@ from ._linalg import (
     back_substitution,
     dropped_directions,
     forward_substitution_transposed,
+    kept_pivot_ratio,
     min_norm_lstsq,
     pivoted_qr,
 )
@@ -99,21 +100,22 @@ def _rows_times(J, rows, Z):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _restrict(J, rows, Z, rank_tol, roundoff_tol):  # pragma: no cover - compiled
-    """``(Z N, dropped)``: ``N`` an orthonormal basis of the nullspace of ``J[rows] Z`` (rank
-    decided on unit rows: scale never enters a rank decision) and the number of directions
-    dropped below ``rank_tol`` (:func:`hqp._linalg.dropped_directions`)."""
+    """``(Z N, dropped, ratio)``: ``N`` an orthonormal basis of the nullspace of ``J[rows] Z``
+    (rank decided on unit rows: scale never enters a rank decision), the number of directions
+    dropped below ``rank_tol`` (:func:`hqp._linalg.dropped_directions`) and the smallest kept
+    direction's :func:`hqp._linalg.kept_pivot_ratio`."""
     if rows.size == 0 or Z.shape[1] == 0:
-        return Z, 0
+        return Z, 0, 1.0
     JZ = _rows_times(J, rows, Z)
     for a in range(rows.size):
         nrm = _row_norm(J, rows[a])
         if nrm > 0.0:
             JZ[a] /= nrm
-    Q, _, _, k = pivoted_qr(JZ.T.copy(), rank_tol)
+    Q, R, _, k = pivoted_qr(JZ.T.copy(), rank_tol)
     dropped = 0
     if k < min(rows.size, Z.shape[1]):
         dropped = dropped_directions(JZ, rank_tol, roundoff_tol)
-    return Z @ np.ascontiguousarray(Q[:, k:]), dropped
+    return Z @ np.ascontiguousarray(Q[:, k:]), dropped, kept_pivot_ratio(R, k)
 
 
 @njit(cache=True)

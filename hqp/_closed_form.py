@@ -34,6 +34,7 @@ from ._linalg import (
     back_substitution,
     dropped_directions,
     forward_substitution_transposed,
+    kept_pivot_ratio,
     pivoted_qr,
 )
 
@@ -199,8 +200,9 @@ def _factor(J, rows, Z, mu, tols, k_lev, views):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def closed_form_step(J, lo, rows, x, Z, mu, tols, k_lev, mf, mi, use_memo):  # pragma: no cover
-    """``(x + Z u, Z_c, dropped)`` of level ``k_lev``'s closed form on ``rows`` (their targets
-    ``lo``), from the kept factors when they were built from the same rows and ``Z``."""
+    """``(x + Z u, Z_c, dropped, ratio)`` of level ``k_lev``'s closed form on ``rows`` (their
+    targets ``lo``), from the kept factors when they were built from the same rows and ``Z``;
+    ``ratio`` is the unit rows' :func:`hqp._linalg.kept_pivot_ratio`."""
     M, n = J.shape
     L = mi.size // (M + N_INTS)
     views = _views(mf, mi, M, n, L)
@@ -237,7 +239,7 @@ def closed_form_step(J, lo, rows, x, Z, mu, tols, k_lev, mf, mi, use_memo):  # p
             u[i] = s
         cand = x + Z @ u
     Zc = mZc[k_lev, :, : info[NULL_COLS]].copy()  # C order, owned: the memo changes later
-    return cand, Zc, info[DROPPED]
+    return cand, Zc, info[DROPPED], kept_pivot_ratio(mR[k_lev], kq)
 
 
 def reuses(mi: np.ndarray, levels: int) -> int:

@@ -63,7 +63,8 @@ def _lock(
     """Lock level rows ``a:b`` at ``x``: pinned rows into ``Z``, the others as inequalities.
 
     Pinned: equality and ``l = u`` rows (unless ``closed_form``: ``Z`` already excludes them),
-    after an active-set solve rows with ``|w| > active_tol · ‖J_i‖ · ‖ẏ‖``: ``(Z, ng, dropped)``"""
+    after an active-set solve rows with ``|w| > active_tol · ‖J_i‖ · ‖ẏ‖``: ``(Z, ng, dropped,
+    ratio)``, ``ratio`` the pinned rows' :func:`hqp._linalg.kept_pivot_ratio`"""
     pinned = np.empty(b - a, dtype=np.int64)
     npin = 0
     xn = _norm(x)
@@ -80,8 +81,8 @@ def _lock(
             glo[i] = min(lo[i], v)
             gup[i] = max(up[i], v)
             ng += 1
-    Z, dropped = _restrict(J, pinned[:npin], Z, tols[0], tols[3])
-    return Z, ng, dropped
+    Z, dropped, ratio = _restrict(J, pinned[:npin], Z, tols[0], tols[3])
+    return Z, ng, dropped, ratio
 
 
 @njit(cache=True)
@@ -162,7 +163,9 @@ def solve(
 ):  # pragma: no cover - compiled  # fmt: skip
     """The cascade on the stacked rows; writes ``x``, the slacks ``w``, ``status`` and ``ticks``
     (per level, then the minimum-norm stage: :func:`hqp._clock.cycles` counts spent); returns
-    ``(code, any level dropped a direction)``, code OK, FALLBACK or NOT_FINITE. With ``warm``,
+    ``(code, any level dropped a direction, smallest kept pivot ratio)``, code OK, FALLBACK or
+    NOT_FINITE; the ratio (:func:`hqp._linalg.kept_pivot_ratio`, 1 for none) estimates ``1/κ``
+    of the worst-conditioned factorization the answer went through. With ``warm``,
     ``status`` holds the previous solve's statuses on entry: a level that needed the active set
     then tries its kept working set before the closed form. ``mf``/``mi`` are the closed-form
     memo (:mod:`hqp._closed_form`), consulted when ``use_memo`` (always refreshed).
@@ -184,6 +187,7 @@ def solve(
     glo = np.zeros(M)
     gup = np.zeros(M)
     ng = 0
+    worst = 1.0  # the smallest kept_pivot_ratio of the levels' factorizations
     for k in range(L):
         t0 = cycles()
         a, b = ptr[k], ptr[k + 1]
@@ -204,8 +208,9 @@ def solve(
         cand = x.copy()
         Zc = Z
         closed_dropped = 0
+        closed_ratio = 1.0
         if m_eq > 0:  # its factors kept across solves (hqp/_closed_form.py)
-            cand, Zc, closed_dropped = closed_form_step(
+            cand, Zc, closed_dropped, closed_ratio = closed_form_step(
                 J, lo, eq[:m_eq], x, Z, mu_k, tols, k, mf, mi, use_memo
             )
         feasible = _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol)
@@ -222,10 +227,11 @@ def solve(
             for i in range(a, b):
                 side[i] = 0
             gside[k, :] = 0
-            Z, ng, more = _lock(
+            Z, ng, more, ratio = _lock(
                 J, lo, up, kind, a, b, x, Zc, True, active_tol, tols, gidx, ng, glo, gup
             )
             dropped[k] = closed_dropped + more
+            worst = min(worst, closed_ratio, ratio)
             status[k] = CLOSED_FORM
             ticks[k] = cycles() - t0
             continue
@@ -233,11 +239,12 @@ def solve(
                              gside[k], warm, tols, max_iter, False, True, mu > 0.0)  # fmt: skip
         if not ok:
             status[k] = 0  # the level the caller reports as needing the fallback
-            return FALLBACK, False
+            return FALLBACK, False, worst
         x[:] = y
-        Z, ng, dropped[k] = _lock(
+        Z, ng, dropped[k], ratio = _lock(
             J, lo, up, kind, a, b, x, Z, False, active_tol, tols, gidx, ng, glo, gup
         )
+        worst = min(worst, ratio)
         status[k] = ACTIVE_SET
         ticks[k] = cycles() - t0
     t0 = cycles()
@@ -249,26 +256,27 @@ def solve(
             ok, y = _solve_level(J, lo, up, kind, 0, 0, x, Z, 0.0, gidx, ng, glo, gup, side,
                                  gside[L], warm, tols, max_iter, True, True, mu > 0.0)  # fmt: skip
             if not ok:
-                return FALLBACK, False
+                return FALLBACK, False, worst
             x[:] = y
     ticks[L] = cycles() - t0
     for i in range(n):
         if not np.isfinite(x[i]):
-            return NOT_FINITE, False
+            return NOT_FINITE, False, worst
     for i in range(M):
         v = _row_dot(J, i, x)
         w[i] = max(v - up[i], 0.0) + min(v - lo[i], 0.0)
-    return OK, dropped.any()
+    return OK, dropped.any(), worst
 
 
 #: ``solve_packed``'s int buffer starts with ``(M, n, L, max_iter)``; codes and flags.
 HEAD = 4
 #: ``solve_packed``: the row data is not of the structure's size (the caller validates).
 BAD_ROWS = 3
-#: ``solve_packed``: the answer is at the resolution of ``ẏ`` — rounding ``x`` alone moves a
-#: row's value by more than the hand-over threshold (:func:`hqp._linalg.row_rounding`,
-#: ``hqp.numerics.ROUNDING_HANDOVER``, docs/numerics.md §5a): the caller hands the hierarchy to
-#: the numpy cascade, which refines. ``out[n + M + L + 1]`` then holds the rounding.
+#: ``solve_packed``: the answer is at the resolution of ``ẏ`` — its *resolution*, the rounding
+#: of ``x`` (:func:`hqp._linalg.row_rounding`, ``max_i eps · |J_i|·|ẏ|``) amplified by the
+#: conditioning of the factorizations it went through (``1 / kept_pivot_ratio``), exceeds the
+#: hand-over threshold (``hqp.numerics.ROUNDING_HANDOVER``, docs/numerics.md §5a): the caller
+#: hands the hierarchy to the numpy cascade, which refines.
 ROUNDING = 4
 #: ``solve_packed`` flags: the warm start, the kept closed-form factors.
 WARM, USE_MEMO = 1, 2
@@ -285,8 +293,8 @@ def layout(M, n, L):  # pragma: no cover - compiled
     * int8: equality flags (M), ``side`` (M), ``gside`` ((L + 1) × M), ``status`` (L);
     * out (float64, fresh per solve): ``x`` (n), slacks ``w`` (M), ``ticks`` (L + 1), and
       after a solve that returns OK ``status`` (L) and ``dropped`` (L) (hqp/solution.py reads
-      them when asked); after one that returns :data:`ROUNDING`, the rounding in place of
-      ``status[0]``."""
+      them when asked); after one that returns OK or :data:`ROUNDING`, the answer's resolution
+      and its conditioning factor (2)."""
     floats, ints = memo_sizes(M, n, L)
     f_memo = M * n + 2 * M + 9
     i_memo = HEAD + 2 * L + 1
@@ -296,7 +304,7 @@ def layout(M, n, L):  # pragma: no cover - compiled
         i_memo,
         i_memo + ints,
         2 * M + (L + 1) * M + L,
-        n + M + 3 * L + 1,
+        n + M + 3 * L + 3,
     )
 
 
@@ -306,9 +314,9 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
     stacked rows ``J``, then of the lower and the upper bounds (float64, row order), copied into
     ``fb``; the other arguments are views cut here, so that the call type-checks six arguments
     instead of twenty (the same arrays, the same arithmetic). Returns :func:`solve`'s code,
-    :data:`BAD_ROWS` when ``raw`` is not of the structure's size, or :data:`ROUNDING` when
-    :func:`hqp._linalg.row_rounding` of the answer exceeds the threshold ``fb[t + 8]`` (the
-    hand-over test of docs/numerics.md §5a, in this call: no second dispatch)."""
+    :data:`BAD_ROWS` when ``raw`` is not of the structure's size, or :data:`ROUNDING` when the
+    answer's resolution (:data:`ROUNDING`) exceeds the threshold ``fb[t + 8]`` (the hand-over
+    test of docs/numerics.md §5a, in this call: no second dispatch)."""
     M, n, L, max_iter = ib[0], ib[1], ib[2], ib[3]
     rows = M * n + 2 * M
     if len(raw) != 8 * rows:
@@ -320,7 +328,7 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
     q = HEAD + L + 1
     g = 2 * M + (L + 1) * M
     status, dropped = sb[g:s_end], ib[q : q + L]
-    code, _ = solve(
+    code, _, ratio = solve(
         J, fb[M * n : M * n + M], fb[M * n + M : t], sb[:M], ib[HEAD:q], fb[t + 6], fb[t : t + 6],
         fb[t + 7], max_iter, sb[M : 2 * M], sb[2 * M : g].reshape((L + 1, M)), flags & WARM != 0,
         out[:n], out[n : n + M], status, dropped, fb[f_memo:f_end], ib[i_memo:i_end],
@@ -328,9 +336,9 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
     )  # fmt: skip
     o = n + M + L + 1
     if code == OK:
-        rounding = row_rounding(J, out[:n])
-        if rounding > fb[t + 8]:
-            out[o] = rounding
+        out[o + 2 * L + 1] = 1.0 / ratio
+        out[o + 2 * L] = resolution = row_rounding(J, out[:n]) * out[o + 2 * L + 1]
+        if resolution > fb[t + 8]:
             return ROUNDING
         # the Solution's status and dropped directions, the answer's own copy
         for k in range(L):

@@ -199,6 +199,17 @@ def pivoted_qr_readable(M, rank_tol):
 
 
 @njit(cache=True)
+def kept_pivot_ratio(R, k):  # pragma: no cover - compiled
+    """``|R_{k−1,k−1}| / max(1, |R₀₀|)`` of a pivoted QR of unit rows kept to rank ``k``: the
+    smallest kept direction relative to the rows' scale, a cheap estimate of ``1/κ`` of the
+    solve those rows make (1 when none is kept: nothing to amplify; the kernel's hand-over
+    test, docs/numerics.md §5a)."""
+    if k == 0:
+        return 1.0
+    return abs(R[k - 1, k - 1]) / max(1.0, abs(R[0, 0]))
+
+
+@njit(cache=True)
 def dropped_directions(M, rank_tol, roundoff_tol):  # pragma: no cover - compiled
     """Singular values of ``M`` in ``(roundoff_tol, rank_tol] · max(1, σ_max)``: directions a
     rank decision treats as zero that are not plain round-off (``Solution.dropped``, as the

@@ -83,11 +83,14 @@ def numerical_rank(s, rank_tol: float) -> int:
 DEFAULT_NUMERICS = CascadeNumerics()
 
 #: The kernel hands its answer to the numpy cascade (which refines it with exactly rounded
-#: residuals, docs/numerics.md §2 step 10) when rounding ``ẏ`` alone can move some row's value
-#: by more than this, in the row's own units (``eps · |J_i|·|ẏ|``): a tenth of the residual
-#: 1e-5 whose square is the exactness criterion's 1e-10 absolute. The kernel has no
-#: refinement; a row of norm 1e6 at ‖ẏ‖ = 8e5 (``eps · |J_i|·|ẏ|`` = 1.8e-4) came out with a
-#: level at 8.5e-10 for an optimum of 0 (fuzz ``scaled`` 4242012733). Missions' rows are 1e-14.
+#: residuals, docs/numerics.md §2 step 10) when rounding ``ẏ``, amplified by the conditioning
+#: of the kernel's factorizations, can move some row's value by more than this, in the row's
+#: own units (``κ · eps · |J_i|·|ẏ|``, ``κ`` estimated by the smallest kept pivot of unit
+#: rows): a tenth of the residual 1e-5 whose square is the exactness criterion's 1e-10
+#: absolute. The kernel has no refinement; a row of norm 1e6 at ‖ẏ‖ = 8e5 (``eps · |J_i|·|ẏ|``
+#: = 1.8e-4) came out with a level at 8.5e-10 for an optimum of 0 (fuzz ``scaled``
+#: 4242012733), and near-singular rows (κ ~ 1e6) at ‖ẏ‖ = 8e5 with its answer 1e-3 from the
+#: optimum (``near-singular`` 1226004165). Missions' answers are ~1e-16.
 ROUNDING_HANDOVER = 1e-6
 
 #: Units of a row's own rounding (``eps · |a|·|ẏ|``) by which the refinement

@@ -93,8 +93,8 @@ class Solution:
         solve's output buffer ``out`` on first access (:func:`hqp._kernel.layout`: ``x``, the
         stacked slacks, the level cycle counts, the status codes, the dropped directions), by
         ``parts = (backend, slack slices, ticks slice, status slice, dropped slice, status
-        names)``. ``out`` is the solve's own (never rewritten), so reading late reads the
-        answer's values."""
+        names, index of the resolution and its conditioning factor)``. ``out`` is the solve's
+        own (never rewritten), so reading late reads the answer's values."""
         sol = object.__new__(_KernelSolution)
         sol.__dict__ = {
             "x": x,
@@ -138,7 +138,12 @@ _LAZY: dict[str, dict] = {
         "level_times": lambda out, parts, warm: _level_times(out[parts[2]]),
         "status": lambda out, parts, warm: [parts[5][int(c)] for c in out[parts[3]].tolist()],
         "dropped": _dropped,
-        "extras": lambda out, parts, warm: {"kernel": "numba", "warm": warm},
+        "extras": lambda out, parts, warm: {
+            "kernel": "numba",
+            "warm": warm,
+            "resolution": float(out[parts[6]]),
+            "conditioning": float(out[parts[6] + 1]),
+        },
     },
 }
 

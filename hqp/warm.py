@@ -27,7 +27,9 @@
   inside the kernel call: :data:`hqp._kernel.ROUNDING`), the solve is redone by the reference
   numpy cascade on the chosen backend, so valid input never fails on the fast path either.
   ``Solution.extras["kernel"]`` says which path answered, and ``Solution.fallbacks`` names the
-  level the kernel could not certify and why.
+  level the kernel could not certify and why. A kernel answer's ``extras["resolution"]`` is
+  the quantity the hand-over compares (the rounding of ``ẏ`` in row units times
+  ``extras["conditioning"]``, the estimate of ``κ`` of its worst factorization).
 """
 
 from __future__ import annotations
@@ -92,7 +94,7 @@ class _Structure:
     closed-form memo; and the level slices and status names of its solutions."""
 
     __slots__ = ("n", "levels", "fb", "ib", "sb", "J", "status", "memo_i", "out_size", "parts",
-                 "rounding_at")  # fmt: skip
+                 "resolution_at")  # fmt: skip
 
     def __init__(self, levels: Sequence[Level], n: int, tols: np.ndarray, mu: float,
                  active_tol: float, kernel, backend: str) -> None:  # fmt: skip
@@ -116,9 +118,9 @@ class _Structure:
         bounds = (ptr + n).tolist()  # the slacks follow x in a solve's output buffer
         slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         o = n + M + L + 1  # then the level cycle counts, the statuses, the dropped directions
-        self.rounding_at = o  # (hqp/_kernel.py ROUNDING: the rounding in place of the statuses)
+        self.resolution_at = o + 2 * L  # then the resolution and its conditioning factor
         self.parts = (backend, slices, slice(n + M, o), slice(o, o + L), slice(o + L, o + 2 * L),
-                      _STATUS_NAMES)  # fmt: skip
+                      _STATUS_NAMES, o + 2 * L)  # fmt: skip
 
     def memo_reuses(self) -> int:
         """Level closed forms answered from kept factors so far (:mod:`hqp._closed_form`)."""
@@ -197,8 +199,11 @@ class KernelCascade:
             return self._fallback(levels, reason, start)
         if code:
             if code == _ROUNDING:  # docs/numerics.md §5a; the kept statuses stay (as before)
-                rounding = out[st.rounding_at]
-                why = f"numba kernel answer at the resolution of ẏ (rounding {rounding:.1e})"
+                r, cond = out[st.resolution_at], out[st.resolution_at + 1]
+                why = (
+                    f"numba kernel answer at the resolution of ẏ (rounding {r / cond:.1e} × "
+                    f"conditioning {cond:.1e} = {r:.1e})"
+                )
                 return self._fallback(levels, (int(st.status.size), why), start)
             return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
         counts = self.counts

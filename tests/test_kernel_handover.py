@@ -1,10 +1,11 @@
 """The kernel hands answers at the resolution of ẏ to the numpy cascade (docs/numerics.md §5a).
 
-The compiled kernel has no refinement with exact residuals. Where rounding ``ẏ`` alone moves a
-row's value by more than ``hqp.numerics.ROUNDING_HANDOVER`` (a row of norm 1e6 at ‖ẏ‖ = 8e5),
-its answer is handed to the numpy path, which refines it, and the hand-over is a counted
-fallback. Fuzz case ``scaled`` 4242012733 (seed 4242 of the fuzz benchmark): the kernel's own
-answer has level 1 at 8.5e-10 for an optimum of 0.
+The compiled kernel has no refinement with exact residuals. Where rounding ``ẏ`` moves a row's
+value, amplified by the conditioning of the kernel's factorizations, by more than
+``hqp.numerics.ROUNDING_HANDOVER`` (a row of norm 1e6 at ‖ẏ‖ = 8e5, or near-singular rows at
+‖ẏ‖ = 8e5), its answer is handed to the numpy path, which refines it, and the hand-over is a
+counted fallback. Fuzz case ``scaled`` 4242012733 (seed 4242 of the fuzz benchmark): the
+kernel's own answer has level 1 at 8.5e-10 for an optimum of 0.
 """
 
 from __future__ import annotations
@@ -53,11 +54,38 @@ def test_rows_of_ordinary_size_stay_on_the_kernel():
     assert sol.extras["kernel"] == "numba"
 
 
+def test_an_answer_through_a_near_singular_factorization_is_refined_by_the_numpy_path(
+    monkeypatch,
+):
+    """Fuzz case ``near-singular`` 1226004165: ‖ẏ‖ = 8e5 through unit rows whose smallest kept
+    direction is ~1e-6 of the largest. Rounding ``ẏ`` alone moves a row by 1e-9, below the
+    threshold, but the kernel's factorizations amplify it by their conditioning: its own answer
+    is 1e-3 from the optimum and misses level 7 by 1.5× the criterion. The conditioning
+    factor in the hand-over test sends it to the numpy path, which refines."""
+    levels = F.case("near-singular", 1226004165)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    assert sol.extras["kernel"] == "fallback"
+    assert "conditioning" in sol.fallbacks[len(levels)]
+    # The criterion can fail: the rounding alone (conditioning factor left out) keeps the
+    # kernel's answer, which misses level 7.
+    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", np.inf)
+    own = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
+    assert own.extras["kernel"] == "numba"
+    assert own.extras["resolution"] / own.extras["conditioning"] < hqp.numerics.ROUNDING_HANDOVER
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, own.x), exact.residuals) == 7
+
+
 def test_the_kernel_hands_over_exactly_above_its_threshold(monkeypatch):
     """The hand-over test runs inside the kernel call (``hqp._kernel.ROUNDING``, its threshold
-    in the structure's float buffer): at a threshold equal to the answer's rounding
-    (``hqp._linalg.row_rounding``, uncompiled) the kernel answers; one ulp below it the
-    hierarchy is handed over, the message quoting that rounding."""
+    in the structure's float buffer): at a threshold equal to the answer's resolution
+    (``hqp._linalg.row_rounding``, uncompiled, times the conditioning factor) the kernel
+    answers; one ulp below it the hierarchy is handed over, the message quoting both."""
     from hqp._linalg import row_rounding
 
     rng = np.random.default_rng(11)
@@ -70,12 +98,17 @@ def test_the_kernel_hands_over_exactly_above_its_threshold(monkeypatch):
     sol = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
     assert sol.extras["kernel"] == "numba"
     rounding = row_rounding.py_func(J, sol.x)
-    assert rounding > 0.0
-    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", rounding)
+    conditioning = sol.extras["conditioning"]
+    assert rounding > 0.0 and conditioning > 1.0
+    resolution = rounding * conditioning
+    assert sol.extras["resolution"] == resolution
+    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", resolution)
     at = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
     assert at.extras["kernel"] == "numba"
     np.testing.assert_array_equal(at.x, sol.x)
-    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", np.nextafter(rounding, 0.0))
+    monkeypatch.setattr(hqp.warm, "ROUNDING_HANDOVER", np.nextafter(resolution, 0.0))
     below = hqp.CascadeQP("quadprog", kernel="numba").solve(tasks)
     assert below.extras["kernel"] == "fallback"
-    assert f"rounding {rounding:.1e}" in below.fallbacks[len(tasks)]
+    message = below.fallbacks[len(tasks)]
+    assert f"rounding {rounding:.1e}" in message
+    assert f"conditioning {conditioning:.1e}" in message
