@@ -278,8 +278,45 @@ BAD_ROWS = 3
 #: hand-over threshold (``hqp.numerics.ROUNDING_HANDOVER``, docs/numerics.md §5a): the caller
 #: hands the hierarchy to the numpy cascade, which refines.
 ROUNDING = 4
+#: ``solve_packed``: an inequality row held in a least-squares piece has a slack within
+#: ``fb[t + 9]`` (``hqp.numerics.SIGN_ROUNDINGS``) of its own rounding, on a level with a
+#: residual beyond rounding elsewhere (:func:`unreadable_sign`): its multiplier's sign cannot
+#: be read, the caller hands the hierarchy to the numpy cascade. ``out[n + M + L + 1]`` then
+#: holds the row's index.
+UNREADABLE_SIGN = 5
 #: ``solve_packed`` flags: the warm start, the kept closed-form factors.
 WARM, USE_MEMO = 1, 2
+
+
+@njit(cache=True)
+def unreadable_sign(J, lo, up, eq, side, ptr, x, w, roundings, dual_tol):  # pragma: no cover
+    """The first inequality row (kind 2) that its level's working set holds in a least-squares
+    piece (``side ≠ 0``) whose slack is within its resolution (``|w_i| ≤ ρ_i``,
+    ``ρ_i = roundings · eps · |J_i|·|x|``, ``roundings`` including the conditioning factor):
+    its sign, the multiplier's, is round-off, while the gradient term that slack may hide,
+    ``‖J_i‖ · ρ_i``, exceeds ``dual_tol`` times the level's largest pull, ``max_j ‖J_j‖·|w_j|``
+    over its least-squares rows whose residual is resolved to ``dual_tol``
+    (``dual_tol · |w_j| > ρ_j``: the certificate's relative precision; a residual of a few
+    roundings is a feasible level's round-off, not a pull). -1 if none
+    (:data:`UNREADABLE_SIGN`)."""
+    kind = row_kinds(lo, up, eq)
+    eps = 2.220446049250313e-16
+    for k in range(ptr.size - 1):
+        hidden, pull, found = 0.0, 0.0, -1
+        for i in range(ptr[k], ptr[k + 1]):
+            if kind[i] == 3 or (kind[i] == 2 and side[i] == 0):
+                continue  # not a least-squares row of the level: no gradient term
+            rho = 0.0
+            for j in range(x.size):
+                rho += abs(J[i, j]) * abs(x[j])
+            rho *= roundings * eps
+            if dual_tol * abs(w[i]) > rho:
+                pull = max(pull, _row_norm(J, i) * abs(w[i]))
+            elif abs(w[i]) <= rho and kind[i] == 2 and _row_norm(J, i) * rho > hidden:
+                hidden, found = _row_norm(J, i) * rho, i
+        if found >= 0 and pull > 0.0 and hidden > dual_tol * pull:
+            return found
+    return -1
 
 
 @njit(cache=True)
@@ -288,7 +325,7 @@ def layout(M, n, L):  # pragma: no cover - compiled
     levels: ``(float memo start, float size, int memo start, int size, int8 size, out size)``.
 
     * float64: ``J`` (M × n, C order), lower (M), upper (M), ``tols`` (6), μ, active_tol, the
-      rounding hand-over threshold, the closed-form memo ``mf``;
+      rounding hand-over threshold, the sign's roundings, the closed-form memo ``mf``;
     * int64: ``(M, n, L, max_iter)``, ``ptr`` (L + 1), ``dropped`` (L), the memo ``mi``;
     * int8: equality flags (M), ``side`` (M), ``gside`` ((L + 1) × M), ``status`` (L);
     * out (float64, fresh per solve): ``x`` (n), slacks ``w`` (M), ``ticks`` (L + 1), and
@@ -296,7 +333,7 @@ def layout(M, n, L):  # pragma: no cover - compiled
       them when asked); after one that returns OK or :data:`ROUNDING`, the answer's resolution
       and its conditioning factor (2)."""
     floats, ints = memo_sizes(M, n, L)
-    f_memo = M * n + 2 * M + 9
+    f_memo = M * n + 2 * M + 10
     i_memo = HEAD + 2 * L + 1
     return (
         f_memo,
@@ -340,6 +377,12 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
         out[o + 2 * L] = resolution = row_rounding(J, out[:n]) * out[o + 2 * L + 1]
         if resolution > fb[t + 8]:
             return ROUNDING
+        lo, up, roundings = fb[M * n : M * n + M], fb[M * n + M : t], fb[t + 9] * out[o + 2 * L + 1]
+        row = unreadable_sign(J, lo, up, sb[:M], sb[M : 2 * M], ib[HEAD:q], out[:n],
+                              out[n : n + M], roundings, fb[t + 2])  # fmt: skip
+        if row >= 0:
+            out[o] = row
+            return UNREADABLE_SIGN
         # the Solution's status and dropped directions, the answer's own copy
         for k in range(L):
             out[o + k] = status[k]

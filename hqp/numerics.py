@@ -93,6 +93,20 @@ DEFAULT_NUMERICS = CascadeNumerics()
 #: optimum (``near-singular`` 1226004165). Missions' answers are ~1e-16.
 ROUNDING_HANDOVER = 1e-6
 
+#: Units of a row's own rounding (``eps · |J_i|·|ẏ|``) within which the slack of an inequality
+#: row that the kernel's working set holds in a least-squares piece (below ``l`` or above
+#: ``u``) has no readable sign. That slack is the row's multiplier (``λ_i = ‖J_i‖² · w_i`` up
+#: to the level's other terms): on a level that keeps a residual elsewhere, a heavy row pushed
+#: against its bound by light rows has ``|w_i|`` below its rounding, and the kernel's
+#: certificate, which reads the sign there, accepts either bound. The kernel then hands the
+#: hierarchy to the numpy cascade, whose certificate takes the multipliers from the other rows'
+#: gradient in Jacobi-scaled variables (docs/numerics.md §5a): fuzz ``scaled`` 2026006841, a
+#: level-1 row of norm 1.5e3 held at its lower bound with slack 2.3e-13 (its rounding 2.6e-13),
+#: the optimum at its upper; the level read 1.9e-11 for 8.6e-12 and level 2 was off 3.7×.
+#: Four: the rounding of the row's value, of its bound and of the slack's subtraction, with
+#: room.
+SIGN_ROUNDINGS = 4.0
+
 #: Units of a row's own rounding (``eps · |a|·|ẏ|``) by which the refinement
 #: (:func:`hqp.refine._onto_met_rows`) aims inside a bound, so that rounding ``ẏ`` to double
 #: keeps the row on the inside.

@@ -45,7 +45,7 @@ import numpy as np
 
 from . import hierarchy
 from .hierarchy import Level
-from .numerics import ROUNDING_HANDOVER
+from .numerics import ROUNDING_HANDOVER, SIGN_ROUNDINGS
 from .solution import Solution
 from .tasks import Equality, Task
 
@@ -63,7 +63,7 @@ MAX_ACTIVE_SET_ITERATIONS = 100
 WARM_CACHE_SIZE = 32
 
 # hqp/_kernel.py's flags and codes of solve_packed (not imported here: numba loads with it)
-_WARM, _USE_MEMO, _BAD_ROWS, _NOT_FINITE, _ROUNDING = 1, 2, 3, 2, 4
+_WARM, _USE_MEMO, _BAD_ROWS, _NOT_FINITE, _ROUNDING, _SIGN = 1, 2, 3, 2, 4, 5
 _J, _SHAPE, _LOWER, _UPPER = (operator.attrgetter(a) for a in ("J", "shape", "lower", "upper"))
 #: Solution.status names by the kernel's status codes.
 _STATUS_NAMES = ("", "closed-form", "active-set", "locked")
@@ -107,7 +107,8 @@ class _Structure:
         self.J = self.fb[: M * n].reshape((M, n))  # the stacked rows, as the kernel copied them
         self.fb[t : t + 6] = tols
         self.fb[t + 6], self.fb[t + 7] = mu, active_tol
-        self.fb[t + 8] = ROUNDING_HANDOVER  # the kernel's hand-over test (docs/numerics.md §5a)
+        self.fb[t + 8] = ROUNDING_HANDOVER  # the kernel's hand-over tests (docs/numerics.md §5a)
+        self.fb[t + 9] = SIGN_ROUNDINGS
         self.ib = np.zeros(i_end, dtype=np.int64)
         self.ib[: kernel.HEAD] = (M, n, L, MAX_ACTIVE_SET_ITERATIONS)
         self.ib[kernel.HEAD : q] = ptr
@@ -121,6 +122,20 @@ class _Structure:
         self.resolution_at = o + 2 * L  # then the resolution and its conditioning factor
         self.parts = (backend, slices, slice(n + M, o), slice(o, o + L), slice(o + L, o + 2 * L),
                       _STATUS_NAMES, o + 2 * L)  # fmt: skip
+
+    def unreadable_sign(self, out: np.ndarray) -> tuple[int, str]:
+        """``(level, why)`` of a kernel answer returned as :data:`hqp._kernel.UNREADABLE_SIGN`
+        (the row's index in ``out[resolution_at - 2 L]``)."""
+        row = int(out[self.resolution_at - 2 * self.levels])
+        level = next(
+            k for k, s in enumerate(self.parts[1]) if s.start - self.n <= row < s.stop - self.n
+        )
+        w = out[self.n + row]
+        why = (
+            f"numba kernel: row {row - (self.parts[1][level].start - self.n)} of the level held at"
+            f" a bound with slack {w:.1e}, within its rounding: its multiplier's sign unreadable"
+        )
+        return level, why
 
     def memo_reuses(self) -> int:
         """Level closed forms answered from kept factors so far (:mod:`hqp._closed_form`)."""
@@ -205,6 +220,8 @@ class KernelCascade:
                     f"conditioning {cond:.1e} = {r:.1e})"
                 )
                 return self._fallback(levels, (int(st.status.size), why), start)
+            if code == _SIGN:
+                return self._fallback(levels, st.unreadable_sign(out), start)
             return self._fallback(levels, self._fallback_reason(code, st.status, None), start)
         counts = self.counts
         counts["kernel"] += 1

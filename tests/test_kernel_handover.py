@@ -112,3 +112,50 @@ def test_the_kernel_hands_over_exactly_above_its_threshold(monkeypatch):
     message = below.fallbacks[len(tasks)]
     assert f"rounding {rounding:.1e}" in message
     assert f"conditioning {conditioning:.1e}" in message
+
+
+def _sign_case(light_residual, heavy_slack):
+    """One level: a heavy inequality row (norm 1e3) held at its upper bound, and a light
+    equality row (norm 1e-5) with the given residual, at x = (1e-3, 0)."""
+    from hqp._kernel import unreadable_sign
+
+    J = np.array([[1e3, 0.0], [1e-5, 1e-5]])
+    lo, up = np.array([0.0, 0.0]), np.array([1.0, 0.0])
+    eq, side = np.array([0, 1], dtype=np.int8), np.array([1, 0], dtype=np.int8)
+    x = np.array([1e-3, 0.0])
+    w = np.array([heavy_slack, light_residual])
+    return unreadable_sign(J, lo, up, eq, side, np.array([0, 2]), x, w,
+                           hqp.numerics.SIGN_ROUNDINGS, hqp.warm.DUAL_TOL)  # fmt: skip
+
+
+def test_a_held_row_whose_slack_is_below_its_rounding_under_a_pull_is_named():
+    # the heavy row's rounding is 4 · eps · 1e3 · 1e-3 ≈ 8.9e-16
+    assert _sign_case(light_residual=1e-6, heavy_slack=1e-16) == 0
+    # can fail: a slack beyond its rounding is a readable sign
+    assert _sign_case(light_residual=1e-6, heavy_slack=1e-14) == -1
+    # can fail: no residual that pulls (a feasible level's round-off), nothing to read
+    assert _sign_case(light_residual=1e-25, heavy_slack=1e-16) == -1
+
+
+def test_a_row_held_at_a_bound_within_its_rounding_is_refined_by_the_numpy_path(monkeypatch):
+    """Fuzz case ``scaled`` 2026006841: a level-1 row of norm 1.5e3 pushed against its interval
+    by rows of norm 1.3e-5 and 0.5. The kernel holds it at its lower bound with slack 2.3e-13,
+    within its rounding (2.6e-13): the sign of its multiplier is round-off, the certificate
+    accepts it, and the level reads 1.9e-11 for the optimum's 8.6e-12 (at the upper bound)
+    while level 2 comes out 3.7× off. The hand-over sends it to the numpy path."""
+    levels = F.case("scaled", 2026006841)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    assert "sign unreadable" in sol.fallbacks[1]
+    # The criterion can fail: without the rule the kernel's own answer is wrong at level 2.
+    monkeypatch.setattr(hqp.warm, "SIGN_ROUNDINGS", -1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        own = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
+    assert own.extras["kernel"] == "numba"
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, own.x), exact.residuals) == 2
