@@ -133,7 +133,42 @@ def _locks_feasible(J, y, gidx, ng, glo, gup, tol):  # pragma: no cover - compil
 
 
 @njit(cache=True)
-def _eq_lstsq(B, rhs, norms, E, e, mu, rank_tol):  # pragma: no cover - compiled
+def _gradient_scale(
+    B, res, rhs, norms, z, mu, offset, rank_tol, roundoff_tol, dual_tol
+):  # pragma: no cover - compiled
+    """The size :func:`_eq_lstsq`'s stationarity and multiplier tests (at ``DUAL_TOL``) are
+    relative to: the largest over variables ``j`` of the gradient's terms
+    ``T_j = Σ_i |B_ij r_i| + μ|z_j|``, plus two absolute allowances over ``DUAL_TOL``: the
+    gradient's round-off ``ROUNDOFF_TOL · (S_j + R_j)`` — ``S_j = Σ_i |B_ij| (|rhs_i| +
+    ‖J_i‖ ‖z‖)`` the size of the residuals' terms, ``R_j = Σ_i |B_ij| ‖J_i‖ offset`` that of
+    taking them at a point of size ``offset`` (``‖ẏ‖``; the numpy certificate's ``‖E‖² ‖ẏ‖``
+    term) — and what the directions the rank decision drops leave in it,
+    ``D = rank_tol · Σ_i ‖J_i‖ |r_i|`` (a violated row the locks leave no freedom to has ``B``
+    of round-off size, and its gradient is round-off too: 1e-17 on the mission
+    q1-3-position-above-ha). Relative throughout: before, a floor of 1 made the tests
+    absolute, and on a level whose gradient terms were 1e-9 a point 1.5× above the level's
+    optimum (8e-11 in ‖w‖², within the criterion) was certified and the level below came out
+    7× off (fuzz ``scaled`` 1232003733)."""
+    zn = _norm(z)
+    dropped = 0.0
+    for i in range(B.shape[0]):
+        dropped += norms[i] * abs(res[i])
+    dropped *= rank_tol
+    scale = 1e-300
+    for j in range(B.shape[1]):
+        t = mu * abs(z[j])
+        size = 0.0
+        for i in range(B.shape[0]):
+            t += abs(B[i, j] * res[i])
+            size += abs(B[i, j]) * (abs(rhs[i]) + norms[i] * (zn + offset))
+        scale = max(scale, t + (roundoff_tol * size + dropped) / dual_tol)
+    return scale
+
+
+@njit(cache=True)
+def _eq_lstsq(
+    B, rhs, norms, E, e, mu, rank_tol, offset, roundoff_tol, dual_tol
+):  # pragma: no cover - compiled
     """``min ½‖B z − rhs‖² + ½μ‖z‖²`` s.t. ``E z = e`` (min-norm); returns ``(z, ν, gap, scale)``.
 
     ``norms``: the norms of the rows ``B`` was projected from; the rank of ``B`` is decided on
@@ -142,7 +177,8 @@ def _eq_lstsq(B, rhs, norms, E, e, mu, rank_tol):  # pragma: no cover - compiled
     ``E = Q R Πᵀ``-factorized through ``Eᵀ``: ``z = z_p + N u`` with ``z_p`` the min-norm
     particular solution and ``N`` the nullspace basis; ``ν`` solves ``Eᵀ ν = ∇`` on the pivot
     rows (zero on dependent ones); ``gap`` is the largest of the stationarity residual
-    ``‖∇ − Eᵀν‖∞`` and the inconsistency ``‖E z − e‖∞``, ``scale`` the size it is judged by.
+    ``‖∇ − Eᵀν‖∞`` (relative to :func:`_gradient_scale`, the ``scale`` returned, by which the
+    multipliers are judged too) and the inconsistency ``‖E z − e‖∞``.
     """
     r = B.shape[1]
     p = E.shape[0]
@@ -166,12 +202,7 @@ def _eq_lstsq(B, rhs, norms, E, e, mu, rank_tol):  # pragma: no cover - compiled
     z = zp + N @ u
     res = B @ z - rhs
     g = B.T @ res + mu * z
-    scale = 1.0
-    for j in range(r):
-        s = mu * abs(z[j])
-        for i in range(B.shape[0]):
-            s += abs(B[i, j] * res[i])
-        scale = max(scale, s)
+    scale = _gradient_scale(B, res, rhs, norms, z, mu, offset, rank_tol, roundoff_tol, dual_tol)
     gap = 0.0
     if k > 0:
         Q1 = np.ascontiguousarray(Q[:, :k])
@@ -218,29 +249,9 @@ def _least_squares_rows(J, lo, up, kind, a, b, side, x, Z, final):  # pragma: no
 
 @njit(cache=True)
 def _eqp(
-    J,
-    lo,
-    up,
-    kind,
-    a,
-    b,
-    x,
-    Z,
-    mu,
-    gidx,
-    ng,
-    glo,
-    gup,
-    GZ,
-    gn,
-    gx,
-    side,
-    gs,
-    rank_tol,
-    final,
-    eps,
+    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, tols, final, eps,
     center,
-):  # pragma: no cover - compiled
+):  # pragma: no cover - compiled  # fmt: skip
     """Equality-constrained least squares of the working set ``(side, gs)``, plus the proximal
     term ``½ε‖z − center‖²`` (ε = 0: the min-norm solution).
 
@@ -270,7 +281,9 @@ def _eqp(
         E[q] = GZ[t] / gn[t]
         e[q] = ((glo[i] if gs[t] < 0 else gup[i]) - gx[t]) / gn[t]
     c0 = (eps / (mu + eps)) * center if eps > 0.0 else np.zeros(Z.shape[1])
-    z, nu, gap, scale = _eq_lstsq(B, rhs - B @ c0, norms, E, e - E @ c0, mu + eps, rank_tol)
+    z, nu, gap, scale = _eq_lstsq(
+        B, rhs - B @ c0, norms, E, e - E @ c0, mu + eps, tols[0], _norm(x), tols[3], tols[2]
+    )
     z = z + c0
     nu_all = np.zeros(ng)
     for q in range(p):

@@ -111,7 +111,7 @@ def _solve_level(
             if gn[t] <= rank_tol:
                 gs[t] = 0
         z, nu, gap, scale = _eqp(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx,
-                                 side, gs, rank_tol, final, 0.0, np.zeros(Z.shape[1]))  # fmt: skip
+                                 side, gs, tols, final, 0.0, np.zeros(Z.shape[1]))  # fmt: skip
         y = x + Z @ z
         ok = _certified(
             J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side, gs, tols, final
@@ -127,7 +127,7 @@ def _solve_level(
                                      gx, side, gs, tols, max_iter, final)  # fmt: skip
         if done:
             z, nu, gap, scale = _eqp(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn,
-                                     gx, side, gs, rank_tol, final, PROXIMAL_EPS, z)  # fmt: skip
+                                     gx, side, gs, tols, final, PROXIMAL_EPS, z)  # fmt: skip
             y = x + Z @ z
             ok = _certified(J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side,
                             gs, tols, final)  # fmt: skip

@@ -35,12 +35,12 @@ def _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, z):  # pragma: no c
 
 @njit(cache=True)
 def _without(
-    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, rank_tol, final, z
+    J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, tols, final, z
 ):  # pragma: no cover - compiled
     """``(ẏ, objective)`` of the working set ``(side, gs)`` as the caller left it (one row
     released): its equality-constrained minimiser (min-norm, no proximal term)."""
     zt, _, _, _ = _eqp(
-        J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, rank_tol,
+        J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx, side, gs, tols,
         final, 0.0, z,
     )  # fmt: skip
     return x + Z @ zt, _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, zt)[0]
@@ -84,7 +84,7 @@ def _released_row(
             base, size = _objective(J, lo, up, kind, a, b, side, x, Z, mu, final, z)
         side[q] = 0  # inside its bounds the released row's term is 0
         yt, new = _without(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx,
-                           side, gs, tols[0], final, z)  # fmt: skip
+                           side, gs, tols, final, z)  # fmt: skip
         side[q] = s
         v = _row_dot(J, i, yt)
         if lo[i] <= v <= up[i] and base - new > rcond * base + rcond**2 * size:
@@ -97,7 +97,7 @@ def _released_row(
         s = gs[t]
         gs[t] = 0
         yt, new = _without(J, lo, up, kind, a, b, x, Z, mu, gidx, ng, glo, gup, GZ, gn, gx,
-                           side, gs, tols[0], final, z)  # fmt: skip
+                           side, gs, tols, final, z)  # fmt: skip
         gs[t] = s
         i = gidx[t]
         v = _row_dot(J, i, yt)
@@ -176,7 +176,7 @@ def _primal_active_set(
             gx,
             side,
             gs,
-            rank_tol,
+            tols,
             final,
             PROXIMAL_EPS,
             z,

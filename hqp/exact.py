@@ -46,6 +46,40 @@ def exact_interval_residuals(
     return np.where(finite_up & (above > 0), above, w)
 
 
+def double_double_residuals(A: np.ndarray, x: np.ndarray, b: np.ndarray):
+    """``A x − b`` as ``(hi, lo)``: ``hi`` correctly rounded, ``lo`` the rounding of what is
+    left, so ``hi + lo`` carries the exact residual to ~2⁻¹⁰⁶ relative (for
+    :mod:`hqp.free_gradient`, where ``A x − b`` is large and its rounding is not)."""
+    terms = _product_terms(A, x)
+    hi = np.empty(A.shape[0])
+    lo = np.empty(A.shape[0])
+    for i, row in enumerate(terms):
+        row = [*row, -float(b[i])]
+        hi[i] = math.fsum(row)
+        lo[i] = math.fsum([*row, -hi[i]])
+    return hi, lo
+
+
+def accurate_transpose_products(pairs, small: np.ndarray) -> np.ndarray:
+    """``Σ_k A_kᵀ v_k + small`` for ``pairs = [(A_k, v_k), ...]``, each entry correctly rounded
+    but for ``small`` (added in double: the small part, e.g. ``Aᵀ lo`` of a double-double
+    vector); every product ``A_ij v_i`` enters the sum error-free."""
+    terms = np.hstack([_product_terms(A.T, v) for A, v in pairs])
+    return np.array([math.fsum([*terms[j], float(small[j])]) for j in range(terms.shape[0])])
+
+
+def _product_terms(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Per row of ``A``, the terms ``A_ij x_j`` and their rounding errors, side by side
+    (row ``i``'s exact dot product with ``x`` is the exact sum of row ``i``)."""
+    P = A * x[None, :]
+    a_hi, a_lo = _split(A)
+    x_hi, x_lo = _split(x)
+    err = ((a_hi * x_hi[None, :] - P) + a_hi * x_lo[None, :] + a_lo * x_hi[None, :]) + (
+        a_lo * x_lo[None, :]
+    )
+    return np.hstack([P, err])
+
+
 def _split(a: np.ndarray):
     c = _SPLIT * a
     hi = c - (c - a)

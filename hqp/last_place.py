@@ -15,10 +15,12 @@ So, where some row's rounding exceeds ``ROUNDING_HANDOVER`` (the rows where the 
 such a level left off its target is tried for each component, finest first, and a candidate is
 kept when some level is better and none worse, beyond the refinement's ties
 (:func:`hqp.level_order.better_nowhere_worse`, exact residuals), than both the current point and
-the refined one (the start, which bounds the drift a tie lets a level make). No level is
-traded for another in the last places: judged lexicographically, a move took level 2 from
-5.2e-11 to 0 (both the optimum 0 to the criterion) and level 5 from 1.2e-12 to 1e-7 (fuzz
-``scaled`` 1227003870). At most ``LAST_PLACE_SWEEPS`` sweeps.
+the refined one (the start, which bounds the drift a tie lets a level make), or better at a
+level by a difference the exactness criterion sees, none above worse
+(:func:`hqp.level_order.improves`). No level is traded for another below that: judged
+lexicographically, a move took level 2 from 5.2e-11 to 0 (both the optimum 0 to the
+criterion) and level 5 from 1.2e-12 to 1e-7 (fuzz ``scaled`` 1227003870). At most
+``LAST_PLACE_SWEEPS`` sweeps.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 
 from .exact import exact_interval_residuals
 from .hierarchy import StackedLevel
-from .level_order import better_nowhere_worse, level_values
+from .level_order import improves, level_values
 from .numerics import LAST_PLACE_SWEEPS, ROUNDING_HANDOVER
 
 
@@ -51,8 +53,8 @@ def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
                     if candidate[j] == current[j]:
                         continue
                     f = level_values(levels, candidate)
-                    if better_nowhere_worse(levels, f, f_current, scale) and (
-                        better_nowhere_worse(levels, f, f_start, scale)
+                    if improves(levels, f, f_current, scale) and (
+                        improves(levels, f, f_start, scale)
                     ):
                         current, f_current, moved = candidate, f, True
                         w = _residual(level, i, current)

@@ -42,6 +42,29 @@ def better_nowhere_worse(levels: list[StackedLevel], fa, fb, scale: float) -> bo
     return better
 
 
+def visibly_better(levels: list[StackedLevel], fa, fb, scale: float) -> bool:
+    """Is ``fa`` lexicographically better than ``fb`` at a level where the exactness criterion
+    itself sees the difference (``b − a > EXACT_ATOL + EXACT_RTOL · a``: ``b`` could not be
+    within the criterion of an optimum at ``a``), no level above it worse beyond a tie? Then
+    the lower levels may lose: that level comes first. A smaller gain is no reason to trade
+    (fuzz ``scaled`` 1227003870: level 2 5.2e-11 → 0, both 0 to the criterion, for level 5
+    1.2e-12 → 1e-7); a visible one is (``scaled`` 1230003776: level 1 7.3e-10 → 5.7e-11, the
+    rounded optimum's, for levels 6 and 7 within their criterion or beyond double precision)."""
+    for level, a, b in zip(levels, fa, fb, strict=True):
+        if a > b + _tie(level, a, b, scale):
+            return False
+        if b - a > EXACT_ATOL + EXACT_RTOL * a:
+            return True
+    return False
+
+
+def improves(levels: list[StackedLevel], fa, fb, scale: float) -> bool:
+    """Is a point of level values ``fa`` one to move to from ``fb``: better somewhere and
+    nowhere worse (beyond ties), or :func:`visibly_better`? The test of the moves in the last
+    places (:mod:`hqp.last_place`) and of the polish of large residuals (``hqp.refine``)."""
+    return better_nowhere_worse(levels, fa, fb, scale) or visibly_better(levels, fa, fb, scale)
+
+
 def _tie(level: StackedLevel, a: float, b: float, scale: float) -> float:
     """The band under which two values of a level's ‖w_k‖² are equal: the rounding of ẏ
     (:func:`rounding_band`) or a tenth of the exactness criterion."""

@@ -144,6 +144,19 @@ EXACT_ATOL = 1e-10
 #: that much per comparison, and the refinement makes at most three.
 TIE_FRACTION = 0.1
 
+#: Least-squares refinements of a level's multipliers in the polish of large residuals
+#: (:mod:`hqp.free_gradient`), each against ``Jᵀr − Cᵀλ`` evaluated with error-free
+#: products: the first least squares leaves ``eps · ‖Jᵀr‖`` (8.8e5 · eps on ``near-singular``
+#: 1228004169) of the balanced part in the free gradient, each refinement divides it by about
+#: ``1 / (κ(C) · eps)``; three bring it below the free gradient's own rounding there.
+MULTIPLIER_REFINEMENTS = 3
+
+#: The polish of large residuals (:mod:`hqp.free_gradient`) gives up when a level's step is
+#: longer than this many times the floor it corrects (``eps · ‖r‖ / σ_min``): such a step is
+#: not a correction at the floor, the structure read off is not the answer's. 1e3: the floor
+#: is an estimate (normwise, ``σ_min`` of the level's rows in its free space).
+POLISH_STEP_FLOORS = 1e3
+
 #: Sweeps of the search among the doubles next to the refined answer (:mod:`hqp.last_place`)
 #: over the heavy rows left off their targets. On the seven cases of fresh seed 1226 it
 #: reached (docs/numerics.md §6) one sweep met every level a search can; the second retries

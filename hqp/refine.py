@@ -25,8 +25,16 @@ import numpy as np
 
 from .active_set import graded_lstsq, row_norms
 from .exact import exact_interval_residuals, exact_residuals
+from .free_gradient import polish
 from .hierarchy import StackedLevel
-from .level_order import level_value, level_values, lex_order, rounding_band, stack_norm
+from .level_order import (
+    better_nowhere_worse,
+    level_value,
+    level_values,
+    lex_order,
+    rounding_band,
+    stack_norm,
+)
 from .numerics import (
     INWARD_ROUNDINGS,
     MAX_ADDED_HOLDS,
@@ -133,10 +141,24 @@ def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> n
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
     refined = _refine_with(levels, x, num, outside_as_slack=False)
-    if not _reads_differently(levels, x, num):
-        return refined
-    other = _refine_with(levels, x, num, outside_as_slack=True)
-    return other if _lex_compare(levels, other, refined) < 0 else refined
+    if _reads_differently(levels, x, num):
+        other = _refine_with(levels, x, num, outside_as_slack=True)
+        refined = other if _lex_compare(levels, other, refined) < 0 else refined
+    return _polished(levels, refined, num)
+
+
+def _polished(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+    """``x`` after the polish of large residuals (:mod:`hqp.free_gradient`), kept only if it
+    is better at some level and worse at none, beyond ties (exact residuals,
+    :func:`hqp.level_order.better_nowhere_worse`): it corrects ``ẏ`` along directions the
+    double correction could not place, and trades no level for another. Judged
+    lexicographically, a polish that took ``scaled`` 1226004268's level 0 from 5e-11 to 8e-14
+    (both 0 to the criterion) was kept with level 3 at 3.7e3."""
+    candidate = polish(levels, x, num, _Structure(levels, x, num))
+    if candidate is x or not np.all(np.isfinite(candidate)):
+        return x
+    fa, fb = level_values(levels, candidate), level_values(levels, x)
+    return candidate if better_nowhere_worse(levels, fa, fb, float(np.linalg.norm(x))) else x
 
 
 def _refine_with(levels, x: np.ndarray, num: CascadeNumerics, outside_as_slack: bool):

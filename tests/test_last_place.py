@@ -111,7 +111,9 @@ def test_differences_no_criterion_sees_do_not_decide_before_a_lower_level(monkey
 def test_the_search_trades_no_level_for_another(monkeypatch):
     """``scaled`` 1227003870 (fresh seed 1227): judged lexicographically, a move in the last
     places took level 2 from 5.2e-11 to 0 (both the optimum 0 to the criterion) and level 5
-    from 1.2e-12 to 1e-7. The search keeps a move only if no level is worse beyond a tie."""
+    from 1.2e-12 to 1e-7. The search keeps a move only if no level is worse beyond a tie, or
+    a level above them all is better by a difference the criterion sees (0 → 5.2e-11 is not
+    one)."""
     import hqp.last_place as LP
     import hqp.level_order as LO
 
@@ -120,9 +122,32 @@ def test_the_search_trades_no_level_for_another(monkeypatch):
         assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
     # The criterion can fail: with the lexicographic judgement, level 5 is missed.
     monkeypatch.setattr(
-        LP,
-        "better_nowhere_worse",
-        lambda levels, fa, fb, scale: LO.lex_order(levels, fa, fb, scale) < 0,
+        LP, "improves", lambda levels, fa, fb, scale: LO.lex_order(levels, fa, fb, scale) < 0
     )
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 5
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_a_level_the_criterion_sees_better_comes_before_the_levels_below(monkeypatch):
+    """``scaled`` 1230003776 (fresh seed 1230): level 1's rows of norm 7.6e5–2.2e6 at
+    ‖ẏ‖ = 1.1e7 move by 5e-3 per unit in the last place; the refined answer left level 1 at
+    7.3e-10 (optimum 0, the rounded optimum 5.7e-11), two units in one component from the
+    rounded optimum. The move that meets level 1 makes levels 6 and 7 worse, so the search,
+    which traded no level for another, refused it. Level 1 comes first, and 7.3e-10 → 5.7e-11
+    is a difference the criterion sees (:func:`hqp.level_order.visibly_better`): every level
+    down to 6 is met now. Level 7 is beyond double precision there (the rounded optimum misses
+    it by 57×) and stays missed."""
+    import hqp.last_place as LP
+    import hqp.level_order as LO
+
+    lexmp, bounds, tasks, answers, exact = solved_scaled(1230003776, kernel=True)
+    for b, x in answers.items():
+        got = lexmp.exact_residuals(bounds, x)
+        assert F.first_wrong_level(got, exact.residuals) == 7, b
+        rounded = lexmp.exact_residuals(bounds, exact.x)
+        assert F.first_wrong_level(rounded, exact.residuals) == 7  # beyond double precision
+    # The criterion can fail: trading no level for another, level 1 is missed.
+    monkeypatch.setattr(LP, "improves", LO.better_nowhere_worse)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 1

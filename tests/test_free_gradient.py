@@ -1,0 +1,107 @@
+"""Least-squares levels with large residuals are placed to the last place of ẏ
+(:mod:`hqp.free_gradient`, docs/numerics.md §2 step 10, "Large residuals").
+
+Fuzz case ``near-singular`` 1228004169 (the one case of fresh seed 1228 wrong on every backend):
+level 4 keeps ‖w‖² = 1.5e11 on rows whose constraints from the levels above are near-singular
+(σ_min 1.3e-6), and the double-precision correction left ẏ 2e-5 off along the one direction
+that level fixes; level 5 came out 2.2e-8 relative off.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from fractions import Fraction
+
+import fuzz_cases as F
+import numpy as np
+import pytest
+
+import hqp
+import hqp.refine
+from hqp.backends import PREFERRED_BACKENDS
+from hqp.exact import accurate_transpose_products, double_double_residuals
+
+lexmp = pytest.importorskip("lexmp")
+
+BACKENDS = [b for b in PREFERRED_BACKENDS if b in hqp.available_backends()]
+CASE = ("near-singular", 1228004169)
+
+
+def _solve(backend="quadprog", kernel="numpy"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return hqp.CascadeQP(backend, kernel=kernel).solve(F.to_hqp(F.case(*CASE)))
+
+
+@pytest.fixture(scope="module")
+def optimum():
+    levels = F.case(*CASE)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    exact = lexmp.solve(bounds, [_solve().x])
+    assert exact.certified
+    return bounds, exact
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_level_with_a_large_residual_is_placed_to_the_last_place_on_every_backend(
+    backend, optimum
+):
+    bounds, exact = optimum
+    sol = _solve(backend)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+
+
+def test_without_the_polish_the_large_residual_leaves_a_lower_level_off(optimum, monkeypatch):
+    # The criterion can fail: the refinement alone misses level 5.
+    bounds, exact = optimum
+    monkeypatch.setattr(hqp.refine, "polish", lambda levels, x, num, structure: x)
+    sol = _solve()
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == 5
+
+
+def test_the_kernel_hands_that_case_to_the_polishing_numpy_path(optimum):
+    pytest.importorskip("numba")
+    bounds, exact = optimum
+    sol = _solve(kernel="numba")
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+
+
+def _exact(A, x, b):
+    return [
+        sum((Fraction(a) * Fraction(v) for a, v in zip(row, x, strict=True)), Fraction(0))
+        - Fraction(bi)
+        for row, bi in zip(A, b, strict=True)
+    ]
+
+
+def test_double_double_residuals_carry_the_exact_residual_to_106_bits():
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((6, 5)) * 10.0 ** rng.integers(-6, 7, (6, 1))
+    x = rng.standard_normal(5) * 1e5
+    b = A @ x + rng.standard_normal(6)  # large products, residual of order 1: cancellation
+    hi, lo = double_double_residuals(A, x, b)
+    for h, l_, want in zip(hi, lo, _exact(A, x, b), strict=True):
+        assert h == float(want)  # correctly rounded
+        assert abs(Fraction(h) + Fraction(l_) - want) <= abs(want) * Fraction(2) ** -104
+    # can fail: the plain residual loses the low part
+    plain = A @ x - b
+    assert any(
+        abs(Fraction(p) - w) > abs(w) * Fraction(2) ** -60
+        for p, w in zip(plain, _exact(A, x, b), strict=True)
+    )
+
+
+def test_transpose_products_are_correctly_rounded_sums_of_exact_products():
+    rng = np.random.default_rng(4)
+    A, C = rng.standard_normal((4, 3)) * 1e6, rng.standard_normal((2, 3))
+    v, lam = rng.standard_normal(4), rng.standard_normal(2) * 1e12
+    small = rng.standard_normal(3) * 1e-20
+    got = accurate_transpose_products([(A, v), (C, lam)], small)
+    for j in range(3):
+        exact = sum(Fraction(A[i, j]) * Fraction(v[i]) for i in range(4)) + sum(
+            Fraction(C[i, j]) * Fraction(lam[i]) for i in range(2)
+        )
+        # correctly rounded up to the double addition of ``small``
+        want = float(exact)
+        assert math.isclose(got[j], want + small[j], rel_tol=0, abs_tol=abs(want) * 2**-52)
