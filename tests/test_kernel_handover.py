@@ -30,6 +30,20 @@ def _solve(seed):
         return hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
 
 
+def kernel_case(name, seed):
+    """Fuzz case ``(name, seed)`` on the kernel: its bounds, the certified 50-digit optimum and
+    the kernel's Solution, every level of which meets the optimum."""
+    levels = F.case(name, seed)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    return levels, bounds, exact, sol
+
+
 def test_an_answer_at_the_resolution_of_the_solution_is_refined_by_the_numpy_path(monkeypatch):
     levels = F.case("scaled", 4242012733)
     bounds = F.to_bounds(levels, F.n_vars(levels))
@@ -62,14 +76,7 @@ def test_an_answer_through_a_near_singular_factorization_is_refined_by_the_numpy
     threshold, but the kernel's factorizations amplify it by their conditioning: its own answer
     is 1e-3 from the optimum and misses level 7 by 1.5× the criterion. The conditioning
     factor in the hand-over test sends it to the numpy path, which refines."""
-    levels = F.case("near-singular", 1226004165)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sol = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
-    exact = lexmp.solve(bounds, [sol.x])
-    assert exact.certified
-    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    levels, bounds, exact, sol = kernel_case("near-singular", 1226004165)
     assert sol.extras["kernel"] == "fallback"
     assert "conditioning" in sol.fallbacks[len(levels)]
     # The criterion can fail: the rounding alone (conditioning factor left out) keeps the
@@ -143,14 +150,7 @@ def test_a_row_held_at_a_bound_within_its_rounding_is_refined_by_the_numpy_path(
     within its rounding (2.6e-13): the sign of its multiplier is round-off, the certificate
     accepts it, and the level reads 1.9e-11 for the optimum's 8.6e-12 (at the upper bound)
     while level 2 comes out 3.7× off. The hand-over sends it to the numpy path."""
-    levels = F.case("scaled", 2026006841)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sol = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
-    exact = lexmp.solve(bounds, [sol.x])
-    assert exact.certified
-    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    levels, bounds, exact, sol = kernel_case("scaled", 2026006841)
     assert "sign unreadable" in sol.fallbacks[1]
     # The criterion can fail: without the rule the kernel's own answer is wrong at level 2.
     monkeypatch.setattr(hqp.warm, "SIGN_ROUNDINGS", -1.0)

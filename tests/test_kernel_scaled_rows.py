@@ -20,6 +20,7 @@ import warnings
 
 import fuzz_cases as F
 import lexref
+import numpy as np
 import pytest
 
 import hqp
@@ -35,3 +36,38 @@ def test_kernel_meets_the_reference_on_every_level_of_scaled_rows(seed):
         sol = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
     k = F.first_wrong_level(sol.residuals, ref.residuals)
     assert k is None, (k, sol.residuals[k], ref.residuals[k], sol.fallbacks)
+
+
+def test_the_kernel_meets_a_level_whose_gradient_terms_are_tiny_by_itself():
+    """``scaled`` 1232003733 (fresh seed 1232): level 3's gradient terms are 1e-9, and the
+    kernel's certificate, judged against a floor of 1, passed a point 1.5× above the level's
+    optimum; level 4 came out 7× off. Judged relative to the terms, the kernel meets every
+    level without the numpy path."""
+    pytest.importorskip("lexmp")
+    from test_kernel_handover import kernel_case
+
+    *_, sol = kernel_case("scaled", 1232003733)
+    assert sol.extras["kernel"] == "numba"
+
+
+def test_the_certificate_scale_is_the_gradient_terms_with_allowances_not_a_floor():
+    from hqp._active_set import _gradient_scale
+
+    rank_tol, roundoff_tol, dual_tol = 1e-9, 1e-13, 1e-9
+    # terms of 1e-9 (1232003733's level 3): the scale is theirs, not 1 (can fail: the floor)
+    B, res = np.array([[0.5, 0.0], [0.0, 0.07]]), np.array([1.9e-9, 2.2e-8])
+    norms, z = np.array([0.5, 0.07]), np.zeros(2)
+    scale = _gradient_scale(B, res, res, norms, z, 0.0, 3.2, rank_tol, roundoff_tol, dual_tol)
+    terms = np.abs(B).T @ np.abs(res)
+    # the terms plus their round-off at ROUNDOFF_TOL (1e-13 · 0.8, over DUAL_TOL): 8e-5
+    assert terms.max() <= scale < 1e-3
+    # a violated row the locks leave no freedom to (q1-3-position-above-ha): B is round-off,
+    # its gradient 5e-18 is within what the dropped direction allows
+    B, res = np.array([[8.06e-17, 1.44e-17]]), np.array([0.0608])
+    scale = _gradient_scale(B, res, -res, np.ones(1), z, 0.0, 0.88, rank_tol, roundoff_tol,
+                            dual_tol)  # fmt: skip
+    gradient = np.abs(B.T @ res).max()
+    assert gradient <= dual_tol * scale
+    # can fail: without the dropped-direction allowance it is not
+    bare = _gradient_scale(B, res, -res, np.ones(1), z, 0.0, 0.88, 0.0, roundoff_tol, dual_tol)
+    assert gradient > dual_tol * bare
