@@ -310,10 +310,11 @@ def unreadable_sign(J, lo, up, eq, side, ptr, x, w, roundings, dual_tol):  # pra
             for j in range(x.size):
                 rho += abs(J[i, j]) * abs(x[j])
             rho *= roundings * eps
+            nrm = _row_norm(J, i)
             if dual_tol * abs(w[i]) > rho:
-                pull = max(pull, _row_norm(J, i) * abs(w[i]))
-            elif abs(w[i]) <= rho and kind[i] == 2 and _row_norm(J, i) * rho > hidden:
-                hidden, found = _row_norm(J, i) * rho, i
+                pull = max(pull, nrm * abs(w[i]))
+            elif abs(w[i]) <= rho and kind[i] == 2 and nrm * rho > hidden:
+                hidden, found = nrm * rho, i
         if found >= 0 and pull > 0.0 and hidden > dual_tol * pull:
             return found
     return -1
@@ -373,13 +374,13 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
     )  # fmt: skip
     o = n + M + L + 1
     if code == OK:
-        out[o + 2 * L + 1] = 1.0 / ratio
-        out[o + 2 * L] = resolution = row_rounding(J, out[:n]) * out[o + 2 * L + 1]
+        out[o + 2 * L + 1] = cond = 1.0 / ratio
+        out[o + 2 * L] = resolution = row_rounding(J, out[:n]) * cond
         if resolution > fb[t + 8]:
             return ROUNDING
-        lo, up, roundings = fb[M * n : M * n + M], fb[M * n + M : t], fb[t + 9] * out[o + 2 * L + 1]
-        row = unreadable_sign(J, lo, up, sb[:M], sb[M : 2 * M], ib[HEAD:q], out[:n],
-                              out[n : n + M], roundings, fb[t + 2])  # fmt: skip
+        row = unreadable_sign(J, fb[M * n : M * n + M], fb[M * n + M : t], sb[:M], sb[M : 2 * M],
+                              ib[HEAD:q], out[:n], out[n : n + M], fb[t + 9] * cond,
+                              fb[t + 2])  # fmt: skip
         if row >= 0:
             out[o] = row
             return UNREADABLE_SIGN

@@ -19,15 +19,8 @@ def exact_residuals(A: np.ndarray, x: np.ndarray, b: np.ndarray) -> np.ndarray:
         return -b.astype(float)
     if np.abs(A).max() > _SPLIT_LIMIT or np.abs(x).max(initial=0.0) > _SPLIT_LIMIT:
         return A @ x - b
-    P = A * x[None, :]
-    a_hi, a_lo = _split(A)
-    x_hi, x_lo = _split(x)
-    err = ((a_hi * x_hi[None, :] - P) + a_hi * x_lo[None, :] + a_lo * x_hi[None, :]) + (
-        a_lo * x_lo[None, :]
-    )
-    return np.array(
-        [math.fsum([*P[i], *err[i], -float(b[i])]) for i in range(A.shape[0])], dtype=float
-    )
+    terms = _product_terms(A, x)
+    return np.array([math.fsum([*row, -float(b[i])]) for i, row in enumerate(terms)], dtype=float)
 
 
 def exact_interval_residuals(

@@ -18,10 +18,11 @@ products too, so that the part of ``g`` the constraints balance — as large as 
 exactly and what is left, the free gradient, is accurate to its own size. One Gauss–Newton
 step on it, ``u = −(JZ)⁺ (JZ)⁺ᵀ Zᵀ g_free`` (``Z`` the free space), then moves ``ẏ``.
 
-Only where the double correction's floor exceeds ``ẏ``'s own resolution (``‖r‖ / σ_min >
-‖ẏ‖`` on some level), and the polished point is kept only if it is lexicographically better
-(exact residuals, the refinement's ties): a step larger than the floor it corrects means the
-structure read off is not the answer's, and the polish gives up.
+Only where the double correction's floor, ``eps · ‖Jᵀr‖ · κ(C) / σ_min(JZ)²``, exceeds
+``ẏ``'s own resolution ``eps · ‖ẏ‖``; a step larger than :data:`POLISH_STEP_FLOORS` floors
+means the structure read off is not the answer's, and the polish gives up. The caller
+(:func:`hqp.refine.refine`) keeps the polished point only if it is better at some level and
+worse at none.
 """
 
 from __future__ import annotations
@@ -37,9 +38,7 @@ def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, stru
     """``x`` polished level by level (module docstring), or ``x`` itself where no level needs
     it or the polish gives up. ``structure``: the refinement's reading of ``x``
     (:class:`hqp.refine._Structure`)."""
-    if not np.all(np.abs(x) < _SPLIT_LIMIT) or not any(
-        np.all(np.abs(J) < _SPLIT_LIMIT) and J.size for J, _, _ in structure.ls
-    ):
+    if not np.all(np.abs(x) < _SPLIT_LIMIT):
         return x
     eps = np.finfo(float).eps
     C = structure.H
@@ -49,49 +48,38 @@ def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, stru
         if J.shape[0] == 0:
             continue
         if np.abs(J).max() >= _SPLIT_LIMIT:
-            return x
-        Z = _free_space(C, y.size, num)
-        if Z.shape[1] == 0:
-            C = np.vstack([C, J])
-            continue
-        unit = J / np.maximum(np.linalg.norm(J, axis=1), 1e-300)[:, None]
-        rank = numerical_rank(np.linalg.svd(unit @ Z, compute_uv=False), num.rank_tol)
-        _, sv, Vt = np.linalg.svd(J @ Z, full_matrices=False)
-        if rank == 0:
-            C = np.vstack([C, J])
-            continue
-        hi, lo = double_double_residuals(J, y, target)
-        # the free basis is orthogonal to C only to eps / σ_min(C): times the balanced part of
-        # the gradient (as large as ‖Jᵀr‖), that is the double correction's floor
-        floor = eps * float(np.linalg.norm(J.T @ hi)) * _conditioning(C, num) / sv[rank - 1] ** 2
-        if floor > eps * float(np.linalg.norm(y)):
-            needed = True
-            step = Z @ _gauss_newton(J, hi, lo, C, Z, sv[:rank], Vt[:rank])
-            if not np.linalg.norm(step) <= POLISH_STEP_FLOORS * floor:
-                return x  # not a correction at the floor: the structure is not the answer's
-            y = y + step
+            return x  # beyond error-free products (hqp.exact)
+        Z, kappa = _free_space(C, y.size, num)
+        rank = numerical_rank(np.linalg.svd(_unit(J) @ Z, compute_uv=False), num.rank_tol)
+        if rank:
+            _, sv, Vt = np.linalg.svd(J @ Z, full_matrices=False)
+            # the free basis is orthogonal to C only to eps / σ_min(C): times the balanced part
+            # of the gradient (as large as ‖Jᵀr‖), that is the double correction's floor
+            floor = eps * float(np.linalg.norm(J.T @ (J @ y - target))) * kappa / sv[rank - 1] ** 2
+            if floor > eps * float(np.linalg.norm(y)):
+                needed = True
+                hi, lo = double_double_residuals(J, y, target)
+                step = Z @ _gauss_newton(J, hi, lo, C, Z, sv[:rank], Vt[:rank])
+                if not np.linalg.norm(step) <= POLISH_STEP_FLOORS * floor:
+                    return x  # not a correction at the floor: the structure is not the answer's
+                y = y + step
         C = np.vstack([C, J])
     return y if needed else x
 
 
-def _conditioning(C: np.ndarray, num: CascadeNumerics) -> float:
-    """``1 / σ_min`` of the unit rows ``C`` over the singular values the rank keeps (1 if
-    none)."""
+def _unit(A: np.ndarray) -> np.ndarray:
+    """``A`` with unit rows (zero rows left as they are)."""
+    return A / np.maximum(np.linalg.norm(A, axis=1), 1e-300)[:, None]
+
+
+def _free_space(C: np.ndarray, n: int, num: CascadeNumerics) -> tuple[np.ndarray, float]:
+    """An orthonormal basis of what the rows ``C`` leave free, and ``κ(C) = 1 / σ_min`` of its
+    unit rows over the singular values the rank keeps (1 if none), from one SVD."""
     if C.shape[0] == 0:
-        return 1.0
-    unit = C / np.maximum(np.linalg.norm(C, axis=1), 1e-300)[:, None]
-    sv = np.linalg.svd(unit, compute_uv=False)
+        return np.eye(n), 1.0
+    _, sv, Vt = np.linalg.svd(_unit(C), full_matrices=True)
     rank = numerical_rank(sv, num.rank_tol)
-    return float(max(1.0, 1.0 / sv[rank - 1])) if rank else 1.0
-
-
-def _free_space(C: np.ndarray, n: int, num: CascadeNumerics) -> np.ndarray:
-    """An orthonormal basis of what the rows ``C`` leave free."""
-    if C.shape[0] == 0:
-        return np.eye(n)
-    unit = C / np.maximum(np.linalg.norm(C, axis=1), 1e-300)[:, None]
-    _, sv, Vt = np.linalg.svd(unit, full_matrices=True)
-    return Vt[numerical_rank(sv, num.rank_tol) :].T
+    return Vt[rank:].T, float(max(1.0, 1.0 / sv[rank - 1])) if rank else 1.0
 
 
 def _gauss_newton(J, hi, lo, C, Z, sv, Vt) -> np.ndarray:

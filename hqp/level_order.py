@@ -61,7 +61,7 @@ def visibly_better(levels: list[StackedLevel], fa, fb, scale: float) -> bool:
 def improves(levels: list[StackedLevel], fa, fb, scale: float) -> bool:
     """Is a point of level values ``fa`` one to move to from ``fb``: better somewhere and
     nowhere worse (beyond ties), or :func:`visibly_better`? The test of the moves in the last
-    places (:mod:`hqp.last_place`) and of the polish of large residuals (``hqp.refine``)."""
+    places (:mod:`hqp.last_place`)."""
     return better_nowhere_worse(levels, fa, fb, scale) or visibly_better(levels, fa, fb, scale)
 
 

@@ -121,12 +121,12 @@ class _Structure:
         o = n + M + L + 1  # then the level cycle counts, the statuses, the dropped directions
         self.resolution_at = o + 2 * L  # then the resolution and its conditioning factor
         self.parts = (backend, slices, slice(n + M, o), slice(o, o + L), slice(o + L, o + 2 * L),
-                      _STATUS_NAMES, o + 2 * L)  # fmt: skip
+                      _STATUS_NAMES, self.resolution_at)  # fmt: skip
 
     def unreadable_sign(self, out: np.ndarray) -> tuple[int, str]:
         """``(level, why)`` of a kernel answer returned as :data:`hqp._kernel.UNREADABLE_SIGN`
-        (the row's index in ``out[resolution_at - 2 L]``)."""
-        row = int(out[self.resolution_at - 2 * self.levels])
+        (the kernel writes the row's index in the first status slot)."""
+        row = int(out[self.parts[3].start])
         level = next(
             k for k, s in enumerate(self.parts[1]) if s.start - self.n <= row < s.stop - self.n
         )
