@@ -305,6 +305,18 @@ def _certified(
     if gap > dual_tol:
         return False
     yn = _norm(y)
+    # The round-off allowance of ``scale`` (rows of norm 1e6 met at their targets: their
+    # residuals' rounding times their entries) can exceed the level's own resolved pull; the
+    # gradient is then not known to the pull and nothing about the level is certified: a level
+    # of rows of norm 1e-4 pulling 3.3e-9 under a tolerance of 2.3e-2 came out with ẏ 1.4e-7
+    # off and the next level 1.2e-7 relative off (fuzz ``scaled`` 1235004309). A held lock's
+    # multiplier of the wrong sign is judged against that pull too: a lock of a row of norm
+    # 2e-2 stayed held with ν = −2.5e-4 against a pull of 2.7e-3 under a tolerance of 0.11,
+    # and the level came out 6 % above its optimum (``scaled`` 1235003975).
+    pull = np.inf if final else _resolved_pull(J, lo, up, kind, a, b, side, y, dual_tol)
+    if dual_tol * scale >= pull:
+        return False
+    limit = min(scale, pull)
     if not final:
         for i in range(a, b):
             if kind[i] != 2:
@@ -331,9 +343,31 @@ def _certified(
                 tl = _tol(feas_tol, J, i, yn)
                 if v < glo[i] - tl or v > gup[i] + tl:
                     return False
-        elif nu[t] * gs[t] > dual_tol * scale:  # lower bound: ν ≥ 0; upper bound: ν ≤ 0
+        elif nu[t] * gs[t] > dual_tol * limit:  # lower bound: ν ≥ 0; upper bound: ν ≤ 0
             return False
     return True
+
+
+@njit(cache=True)
+def _resolved_pull(J, lo, up, kind, a, b, side, y, dual_tol):  # pragma: no cover - compiled
+    """The level's largest pull ``max_i ‖J_i‖ · |w_i|`` at ``y`` over its least-squares rows
+    whose residual is resolved to ``dual_tol`` (``dual_tol · |w_i| > eps · |J_i|·|y|``: a
+    residual of a few roundings is a met row's round-off, not a pull); ``inf`` if none, so
+    that it bounds nothing."""
+    eps = 2.220446049250313e-16
+    pull = 0.0
+    for i in range(a, b):
+        if kind[i] == 3 or (kind[i] == 2 and side[i - a] == 0):
+            continue
+        v = _row_dot(J, i, y)
+        target = up[i] if (kind[i] == 2 and side[i - a] > 0) else lo[i]
+        w = v - target
+        rho = 0.0
+        for j in range(y.size):
+            rho += abs(J[i, j]) * abs(y[j])
+        if dual_tol * abs(w) > eps * rho:
+            pull = max(pull, _row_norm(J, i) * abs(w))
+    return pull if pull > 0.0 else np.inf
 
 
 # numba does not see changes in the other kernel files: hqp/_jit_cache.py

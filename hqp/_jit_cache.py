@@ -24,6 +24,7 @@ KERNEL_MODULES = (
     "_primal_set",
     "_closed_form",
     "_warm_set",
+    "_handover",
     "_kernel",
 )
 #: File (in the cache folder) holding the stamp of the sources the cached files were built from.

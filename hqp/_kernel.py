@@ -42,6 +42,7 @@ from ._active_set import (
 )
 from ._clock import cycles
 from ._closed_form import closed_form_step, memo_sizes
+from ._handover import unreadable_sign, working_set_ratio
 from ._linalg import row_rounding
 from ._primal_set import _primal_active_set, _released_row
 from ._warm_set import _warm_guess, closest_point, unique_optimum
@@ -93,7 +94,8 @@ def _solve_level(
     """Active-set path of one level: the warm working set if it is certified at once, else (if
     ``allow_primal``) the primal active set from ``z = 0``, whose answer is certified too.
     ``damped``: the solver damps its equality levels (where the level stops then matters).
-    Returns ``(ok, y)``."""
+    Returns ``(ok, y, ratio)``, ``ratio`` the working set's
+    :func:`hqp._handover.working_set_ratio`."""
     rank_tol = tols[0]
     GZ = _rows_times(J, gidx[:ng], Z)
     gn = np.zeros(ng)
@@ -131,13 +133,15 @@ def _solve_level(
             y = x + Z @ z
             ok = _certified(J, lo, up, kind, a, b, y, nu, gap, scale, gidx, ng, glo, gup, gn, side,
                             gs, tols, final)  # fmt: skip
+    ratio = 1.0
     if ok:
         for i in range(a, b):
             side_store[i] = side[i - a]
         gside_row[:] = 0
         for t in range(ng):
             gside_row[gidx[t]] = gs[t]
-    return ok, y
+        ratio = working_set_ratio(J, kind, a, b, side, gidx, ng, gs, Z, rank_tol)
+    return ok, y, ratio
 
 
 @njit(cache=True)
@@ -235,8 +239,9 @@ def solve(
             status[k] = CLOSED_FORM
             ticks[k] = cycles() - t0
             continue
-        ok, y = _solve_level(J, lo, up, kind, a, b, x, Z, mu_k, gidx, ng, glo, gup, side,
-                             gside[k], warm, tols, max_iter, False, True, mu > 0.0)  # fmt: skip
+        ok, y, solved = _solve_level(J, lo, up, kind, a, b, x, Z, mu_k, gidx, ng, glo, gup,
+                                     side, gside[k], warm, tols, max_iter, False, True,
+                                     mu > 0.0)  # fmt: skip
         if not ok:
             status[k] = 0  # the level the caller reports as needing the fallback
             return FALLBACK, False, worst
@@ -244,7 +249,7 @@ def solve(
         Z, ng, dropped[k], ratio = _lock(
             J, lo, up, kind, a, b, x, Z, False, active_tol, tols, gidx, ng, glo, gup
         )
-        worst = min(worst, ratio)
+        worst = min(worst, ratio, solved)
         status[k] = ACTIVE_SET
         ticks[k] = cycles() - t0
     t0 = cycles()
@@ -253,11 +258,13 @@ def solve(
         if _locks_feasible(J, cand, gidx, ng, glo, gup, feas_tol):
             x[:] = cand
         else:
-            ok, y = _solve_level(J, lo, up, kind, 0, 0, x, Z, 0.0, gidx, ng, glo, gup, side,
-                                 gside[L], warm, tols, max_iter, True, True, mu > 0.0)  # fmt: skip
+            ok, y, solved = _solve_level(J, lo, up, kind, 0, 0, x, Z, 0.0, gidx, ng, glo, gup,
+                                         side, gside[L], warm, tols, max_iter, True, True,
+                                         mu > 0.0)  # fmt: skip
             if not ok:
                 return FALLBACK, False, worst
             x[:] = y
+            worst = min(worst, solved)
     ticks[L] = cycles() - t0
     for i in range(n):
         if not np.isfinite(x[i]):
@@ -280,44 +287,12 @@ BAD_ROWS = 3
 ROUNDING = 4
 #: ``solve_packed``: an inequality row held in a least-squares piece has a slack within
 #: ``fb[t + 9]`` (``hqp.numerics.SIGN_ROUNDINGS``) of its own rounding, on a level with a
-#: residual beyond rounding elsewhere (:func:`unreadable_sign`): its multiplier's sign cannot
-#: be read, the caller hands the hierarchy to the numpy cascade. ``out[n + M + L + 1]`` then
-#: holds the row's index.
+#: residual beyond rounding elsewhere (:func:`hqp._handover.unreadable_sign`): its
+#: multiplier's sign cannot be read, the caller hands the hierarchy to the numpy cascade.
+#: ``out[n + M + L + 1]`` then holds the row's index.
 UNREADABLE_SIGN = 5
 #: ``solve_packed`` flags: the warm start, the kept closed-form factors.
 WARM, USE_MEMO = 1, 2
-
-
-@njit(cache=True)
-def unreadable_sign(J, lo, up, eq, side, ptr, x, w, roundings, dual_tol):  # pragma: no cover
-    """The first inequality row (kind 2) that its level's working set holds in a least-squares
-    piece (``side ≠ 0``) whose slack is within its resolution (``|w_i| ≤ ρ_i``,
-    ``ρ_i = roundings · eps · |J_i|·|x|``, ``roundings`` including the conditioning factor):
-    its sign, the multiplier's, is round-off, while the gradient term that slack may hide,
-    ``‖J_i‖ · ρ_i``, exceeds ``dual_tol`` times the level's largest pull, ``max_j ‖J_j‖·|w_j|``
-    over its least-squares rows whose residual is resolved to ``dual_tol``
-    (``dual_tol · |w_j| > ρ_j``: the certificate's relative precision; a residual of a few
-    roundings is a feasible level's round-off, not a pull). -1 if none
-    (:data:`UNREADABLE_SIGN`)."""
-    kind = row_kinds(lo, up, eq)
-    eps = 2.220446049250313e-16
-    for k in range(ptr.size - 1):
-        hidden, pull, found = 0.0, 0.0, -1
-        for i in range(ptr[k], ptr[k + 1]):
-            if kind[i] == 3 or (kind[i] == 2 and side[i] == 0):
-                continue  # not a least-squares row of the level: no gradient term
-            rho = 0.0
-            for j in range(x.size):
-                rho += abs(J[i, j]) * abs(x[j])
-            rho *= roundings * eps
-            nrm = _row_norm(J, i)
-            if dual_tol * abs(w[i]) > rho:
-                pull = max(pull, nrm * abs(w[i]))
-            elif abs(w[i]) <= rho and kind[i] == 2 and nrm * rho > hidden:
-                hidden, found = nrm * rho, i
-        if found >= 0 and pull > 0.0 and hidden > dual_tol * pull:
-            return found
-    return -1
 
 
 @njit(cache=True)
@@ -378,9 +353,9 @@ def solve_packed(raw, fb, ib, sb, out, flags):  # pragma: no cover - compiled
         out[o + 2 * L] = resolution = row_rounding(J, out[:n]) * cond
         if resolution > fb[t + 8]:
             return ROUNDING
-        row = unreadable_sign(J, fb[M * n : M * n + M], fb[M * n + M : t], sb[:M], sb[M : 2 * M],
-                              ib[HEAD:q], out[:n], out[n : n + M], fb[t + 9] * cond,
-                              fb[t + 2])  # fmt: skip
+        kind = row_kinds(fb[M * n : M * n + M], fb[M * n + M : t], sb[:M])
+        row = unreadable_sign(J, kind, sb[M : 2 * M], ib[HEAD:q], out[:n], out[n : n + M],
+                              fb[t + 9] * cond, fb[t + 2])  # fmt: skip
         if row >= 0:
             out[o] = row
             return UNREADABLE_SIGN

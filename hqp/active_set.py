@@ -285,10 +285,7 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
 def no_gain(p: LsiProblem, v, target, num) -> bool:
     """Is ``v`` already a minimiser on the working set? True when the subproblem's minimiser
     does not improve on it beyond round-off (a convex objective: equal value means minimiser)."""
-    size = (
-        float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)
-        + float(np.linalg.norm(p.f))
-    ) ** 2
+    size = _squared_size(p, v)
     gain = p.objective(v) - p.objective(target)
     return gain <= num.lstsq_rcond * p.objective(v) + num.lstsq_rcond**2 * size
 
@@ -296,12 +293,18 @@ def no_gain(p: LsiProblem, v, target, num) -> bool:
 def significant_gain(p: LsiProblem, v, better, num) -> bool:
     """Does ``better`` improve on ``v`` by more than the cascade's accuracy (worth reporting)?
     ``stationarity_tol`` relative, or the square of ``feasibility_tol`` times the data size."""
-    size = (
-        float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)
-        + float(np.linalg.norm(p.f))
-    ) ** 2
+    size = _squared_size(p, v)
     gain = p.objective(v) - p.objective(better)
     return gain > num.stationarity_tol * p.objective(v) + num.feasibility_tol**2 * size
+
+
+def _squared_size(p: LsiProblem, v) -> float:
+    """``(‖E‖ (‖v‖ + offset) + ‖f‖)²``, the data's size at ``v`` (``inf`` past the range of
+    doubles: a Python float's ``** 2`` raises there, and the runaway mission q10-large on
+    ``cascade-exact`` reached it)."""
+    size = float(np.linalg.norm(p.E)) * (float(np.linalg.norm(v)) + p.offset)
+    size += float(np.linalg.norm(p.f))
+    return size * size
 
 
 def _wrong_sign_row(p: LsiProblem, v, W, side, num, tol: float | None = None) -> int | None:

@@ -169,7 +169,7 @@ class CascadeQP:
         # Then the doubles next to it, where the rounding of ẏ is visible (hqp.last_place).
         x = run.x
         if self.damping == 0:
-            x = search_last_places(stacked, refine(stacked, x, self.numerics))
+            x = refine(stacked, x, self.numerics, finish=search_last_places)
         return Solution(
             x=x,
             slacks=[s.residual(x) for s in stacked],

@@ -37,7 +37,7 @@ from .numerics import MULTIPLIER_REFINEMENTS, POLISH_STEP_FLOORS, CascadeNumeric
 def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, structure):
     """``x`` polished level by level (module docstring), or ``x`` itself where no level needs
     it or the polish gives up. ``structure``: the refinement's reading of ``x``
-    (:class:`hqp.refine._Structure`)."""
+    (:class:`hqp.answer_structure.AnswerStructure`)."""
     if not np.all(np.abs(x) < _SPLIT_LIMIT):
         return x
     eps = np.finfo(float).eps
@@ -56,12 +56,13 @@ def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, stru
             # the free basis is orthogonal to C only to eps / σ_min(C): times the balanced part
             # of the gradient (as large as ‖Jᵀr‖), that is the double correction's floor
             floor = eps * float(np.linalg.norm(J.T @ (J @ y - target))) * kappa / sv[rank - 1] ** 2
-            if floor > eps * float(np.linalg.norm(y)):
-                needed = True
+            at_floor = floor > eps * float(np.linalg.norm(y))
+            if at_floor or needed:
                 hi, lo = double_double_residuals(J, y, target)
                 step = Z @ _gauss_newton(J, hi, lo, C, Z, sv[:rank], Vt[:rank])
-                if not np.linalg.norm(step) <= POLISH_STEP_FLOORS * floor:
+                if at_floor and not np.linalg.norm(step) <= POLISH_STEP_FLOORS * floor:
                     return x  # not a correction at the floor: the structure is not the answer's
+                needed = True
                 y = y + step
         C = np.vstack([C, J])
     return y if needed else x

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from .active_set import row_norms
 from .errors import ConfigurationError, ShapeError
 from .tasks import Equality, Task, interval_residual
 
@@ -30,6 +32,11 @@ class StackedLevel:
     @property
     def m(self) -> int:
         return self.J.shape[0]
+
+    @cached_property
+    def norm(self) -> float:
+        """``‖J‖`` (Frobenius; 0 for no rows), read by every comparison of two answers."""
+        return float(np.linalg.norm(row_norms(self.J))) if self.J.size else 0.0
 
     def active_rows(self, x: np.ndarray, tol: float) -> np.ndarray:
         """Indices (task-row order) of the inequality rows at a bound or beyond it at ``x``.

@@ -29,17 +29,26 @@ import numpy as np
 
 from .exact import exact_interval_residuals
 from .hierarchy import StackedLevel
+from .last_place_pairs import search_pairs
 from .level_order import improves, level_values
 from .numerics import LAST_PLACE_SWEEPS, ROUNDING_HANDOVER
 
 
 def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
-    """``x`` or a double next to it that is lexicographically better (module docstring)."""
+    """``x`` or a double next to it that is lexicographically better (module docstring):
+    moves of two components (:mod:`hqp.last_place_pairs`) before and after the sweeps of one
+    component, which reach farther."""
     if x.size == 0 or not np.all(np.isfinite(x)) or not any(_heavy(lv, x).any() for lv in levels):
         return x
-    f_start = level_values(levels, x)
+    f_start = np.array(level_values(levels, x))
+    current = _sweeps(levels, search_pairs(levels, x, f_start), f_start)
+    return search_pairs(levels, current, f_start)
+
+
+def _sweeps(levels: list[StackedLevel], x: np.ndarray, f_start: np.ndarray) -> np.ndarray:
+    """At most ``LAST_PLACE_SWEEPS`` sweeps of one-component moves (module docstring)."""
     scale = float(np.linalg.norm(x))
-    current, f_current = x, f_start
+    current, f_current = x, level_values(levels, x)
     for _ in range(LAST_PLACE_SWEEPS):
         moved = False
         for level in levels:

@@ -162,3 +162,16 @@ POLISH_STEP_FLOORS = 1e3
 #: reached (docs/numerics.md §6) one sweep met every level a search can; the second retries
 #: the rows that the first one's moves put off again, and stops where it moves nothing.
 LAST_PLACE_SWEEPS = 2
+
+#: Units in the last place each component may move in the search of two components at once
+#: (:mod:`hqp.last_place_pairs`): the fuzz cases it meets (``scaled`` 1230003776, 1233004393,
+#: 2213006724) need at most 5 (a search to 6 units met each; ±6 is 168 moves per pair).
+PAIR_MOVE_UNITS = 6
+
+#: Rounds of that search, each from the point the previous one kept.
+PAIR_MOVE_ROUNDS = 2
+
+#: Best-ranked candidates of one round whose exact level values are checked: the prediction is
+#: linear and exact but for rounding (and a component crossing a power of 2), so the first
+#: nearly always confirms; a few more for when it does not.
+PAIR_MOVE_CHECKS = 4

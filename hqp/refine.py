@@ -21,19 +21,20 @@ inequality row it does not hold becomes violated.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .active_set import graded_lstsq, row_norms
+from .answer_structure import AnswerStructure
 from .exact import exact_interval_residuals, exact_residuals
 from .free_gradient import polish
 from .hierarchy import StackedLevel
 from .level_order import (
-    better_nowhere_worse,
     level_value,
     level_values,
     lex_order,
     rounding_band,
-    stack_norm,
 )
 from .numerics import (
     INWARD_ROUNDINGS,
@@ -43,122 +44,71 @@ from .numerics import (
 )
 from .tasks import interval_residual
 
-
-class _Structure:
-    """The cascade's answer read as a lexicographic equality problem (every level's rows
-    classified at once, then split by level)."""
-
-    def __init__(self, levels: list[StackedLevel], x, num: CascadeNumerics, outside_as_slack=False):
-        J = np.vstack([level.J for level in levels])
-        lo = np.concatenate([level.lower for level in levels])
-        up = np.concatenate([level.upper for level in levels])
-        is_eq = np.concatenate([level.is_equality for level in levels])
-        cuts = np.cumsum([level.J.shape[0] for level in levels])[:-1]
-        scale = float(np.linalg.norm(x))
-        norms = row_norms(J)
-        use = norms > 0
-        eq = (is_eq | (lo == up)) & use
-        ineq = ~eq & use & (np.isfinite(lo) | np.isfinite(up))
-        y = J @ x
-        w = interval_residual(y, lo, up) / np.where(use, norms, 1.0)
-        slack = ineq & (np.abs(w) > num.active_tol * scale)
-        if outside_as_slack:  # rows outside beyond their own rounding eps·|J_i|·|ẏ| (exact)
-            w_x = exact_interval_residuals(J, x, lo, up)
-            slack |= ineq & (np.abs(w_x) > np.finfo(float).eps * (np.abs(J) @ np.abs(x)))
-            w = np.where(w_x != 0, w_x, w)  # the side of their target: exact (only its sign)
-        near = num.feasibility_tol * scale * norms
-        with np.errstate(invalid="ignore"):
-            at_lo = ineq & ~slack & (np.abs(y - lo) <= near)
-            at_up = ineq & ~slack & (np.abs(y - up) <= near)
-            # An interval narrower than ``near`` is within it of both bounds: the row is held
-            # at the nearer one, as hqp.active_set.active_rows. At its lower bound whatever the
-            # answer, a row of norm 1e6 with an interval 1.9e-6 wide (unit) that the cascade
-            # had put at its upper bound, the 50-digit optimum's, was moved across the interval
-            # by the correction (fuzz ``scaled`` 2213006791).
-            at_up &= ~at_lo | (np.abs(y - up) < np.abs(y - lo))
-            at_lo &= ~at_up
-        target = np.where(eq, lo, np.where(w < 0, lo, up))
-        ls = eq | slack
-        self._ls, self._target = ls, target
-        self.ls = [
-            (Jk[k], tk[k], nk[k])
-            for Jk, tk, nk, k in zip(
-                np.split(J, cuts), np.split(target, cuts), np.split(norms, cuts),
-                np.split(ls, cuts), strict=True,
-            )
-        ]  # fmt: skip
-        met = ineq & ~slack  # held or free: rows the answer meets
-        self.met = (J[met], lo[met], up[met])
-        self._rows = (J, lo, up, norms)
-        self._met_index = np.flatnonzero(met)
-        self._bound = np.where(at_lo, lo, up)
-        self._held = at_lo | at_up
-        self._set_held()
-
-    def _set_held(self) -> None:
-        # Held rows keep their own entries: the residual is that of the row as given (its unit
-        # version, rounded, is another row; at σ = 1e-9 that moved a level by 1e-8).
-        J, _, _, norms = self._rows
-        held = self._held
-        self.H, self.h, self.h_norm = J[held], self._bound[held], norms[held]
-
-    def hold(self, k: int, at_upper: bool, inward: float = 0.0) -> None:
-        """Hold met row ``k`` (index into ``met``) at its upper or lower bound (moved ``inward``,
-        in the row's own units)."""
-        i = self._met_index[k]
-        _, lo, up, _ = self._rows
-        self._bound[i] = up[i] - inward if at_upper else lo[i] + inward
-        self._held[i] = True
-        self._set_held()
-
-    def same_reading(self, other: _Structure) -> bool:
-        """Are the same rows held at the same bounds, and the same rows least-squares rows
-        with the same targets?"""
-        held, ls = self._held, self._ls
-        return bool(
-            np.array_equal(held, other._held)
-            and np.array_equal(self._bound[held], other._bound[held])
-            and np.array_equal(ls, other._ls)
-            and np.array_equal(self._target[ls], other._target[ls])
-        )
-
-    def is_held(self, k: int) -> bool:
-        return bool(self._held[self._met_index[k]])
-
-
 #: Refinement steps: the first brings the residuals to the accuracy of their exact
 #: evaluation, a second catches what the first step's own rounding left (it moved ẏ by 1e-7
 #: where the first moved it by 5 on fuzz case ``near-singular`` 77000309); none is needed after.
 REFINEMENT_STEPS = 2
 
 
-def refine(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
-    """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement.
+def refine(
+    levels: list[StackedLevel],
+    x: np.ndarray,
+    num: CascadeNumerics,
+    finish: Callable[[list[StackedLevel], np.ndarray], np.ndarray] = lambda levels, x: x,
+) -> np.ndarray:
+    """``x`` after :data:`REFINEMENT_STEPS` steps of lexicographic iterative refinement, the
+    polish (:func:`_polished`) and ``finish`` (the cascade's: the search of the last places,
+    :mod:`hqp.last_place`).
 
     Held rows left outside beyond their own rounding are read as slack rows too, and the
     lexicographically better result kept (docs/numerics.md §2 step 10; ``scaled`` 1224003697:
-    a row the optimum leaves 0.116 outside, held, made every correction 1.1e6 long)."""
+    a row the optimum leaves 0.116 outside, held, made every correction 1.1e6 long). The two
+    readings are compared once each is finished (:func:`_reading_compare`): a level off by
+    the rounding of ``ẏ`` is what the finish corrects, and must not decide before it.
+    Compared refined only, the second reading (the rounded optimum to the median component)
+    lost on level 0 at 1.7e-10, which its last places then meet, and the first, kept, stayed
+    wrong at level 9 (1.9e-7 for an optimum of 0; fuzz ``scaled`` 1233004573 on every
+    backend)."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
-        return x
-    refined = _refine_with(levels, x, num, outside_as_slack=False)
+        return finish(levels, x)
+
+    def finished(outside_as_slack: bool) -> np.ndarray:
+        refined = _refine_with(levels, x, num, outside_as_slack=outside_as_slack)
+        return finish(levels, _polished(levels, refined, num))
+
+    best = finished(False)
     if _reads_differently(levels, x, num):
-        other = _refine_with(levels, x, num, outside_as_slack=True)
-        refined = other if _lex_compare(levels, other, refined) < 0 else refined
-    return _polished(levels, refined, num)
+        other = finished(True)
+        best = other if _reading_compare(levels, other, best) < 0 else best
+    return best
+
+
+def _reading_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
+    """:func:`_lex_compare` of the two readings' answers with ties only within the rounding
+    band: two structures are two answers, and a lower level's gain bought by a higher level's
+    difference beyond the rounding of ``ẏ`` — however far below the criterion — is a wrong
+    structure's. Level 1 at 6.9e-21 against 9.6e-22 (optimum 0; band 1e-23) bought level 3 a
+    value 3.4e-8 relative *below* its optimum, and with the criterion's ties that reading was
+    kept (fuzz ``near-singular`` 1235004322 on every solver; the other is the rounded optimum)."""
+    scale = float(np.linalg.norm(b))
+    fa, fb = level_values(levels, a), level_values(levels, b)
+    return lex_order(levels, fa, fb, scale, criterion_ties=False)
 
 
 def _polished(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
-    """``x`` after the polish of large residuals (:mod:`hqp.free_gradient`), kept only if it
-    is better at some level and worse at none, beyond ties (exact residuals,
-    :func:`hqp.level_order.better_nowhere_worse`): it corrects ``ẏ`` along directions the
-    double correction could not place, and trades no level for another. Judged
-    lexicographically, a polish that took ``scaled`` 1226004268's level 0 from 5e-11 to 8e-14
-    (both 0 to the criterion) was kept with level 3 at 3.7e3."""
-    candidate = polish(levels, x, num, _Structure(levels, x, num))
+    """``x`` after the polish of large residuals (:mod:`hqp.free_gradient`), kept if it is
+    lexicographically better (exact residuals, the ties of :func:`_lex_compare`): it corrects
+    ``ẏ`` along directions the double correction could not place, level by level, each level
+    below a polished one corrected again in what is left free. Judged so, it places
+    ``near-singular`` 1235003981's level 4 (‖w‖² = 9, σ_min 3.5e-6): the refined point's
+    level 5 was 8.2e-9 relative above its optimum and levels 6–8 up to 1.5e-8 below theirs,
+    which a rule that no level get worse refused to give back. Before the levels below were
+    corrected again, lexicographic judgement kept a polish that took ``scaled`` 1226004268's
+    level 1 from 5e-11 to 8e-14 (both 0 to the criterion) with level 3 at 3.7e3."""
+    candidate = polish(levels, x, num, AnswerStructure(levels, x, num))
     if candidate is x or not np.all(np.isfinite(candidate)):
         return x
-    fa, fb = level_values(levels, candidate), level_values(levels, x)
-    return candidate if better_nowhere_worse(levels, fa, fb, float(np.linalg.norm(x))) else x
+    return candidate if _lex_compare(levels, candidate, x) < 0 else x
 
 
 def _refine_with(levels, x: np.ndarray, num: CascadeNumerics, outside_as_slack: bool):
@@ -177,8 +127,8 @@ def _reads_differently(levels: list[StackedLevel], x: np.ndarray, num: CascadeNu
     ‖ẏ‖``) that become slack rows too: a level-8 row of norm 1.4e3 left 3e-7 outside at
     ‖ẏ‖ = 2.2e5 was read as met, the correction of its level then moved ẏ by 5.2e5 and was
     refused, and level 0 stayed 470× above its optimum (fuzz ``scaled`` 1226003904)."""
-    return not _Structure(levels, x, num).same_reading(
-        _Structure(levels, x, num, outside_as_slack=True)
+    return not AnswerStructure(levels, x, num).same_reading(
+        AnswerStructure(levels, x, num, outside_as_slack=True)
     )
 
 
@@ -198,7 +148,7 @@ def _onto_met_rows(
     level on its own: :func:`_no_level_worse_anywhere`)."""
     if not levels or x.size == 0 or not np.all(np.isfinite(x)):
         return x
-    s = _Structure(levels, x, num, outside_as_slack)
+    s = AnswerStructure(levels, x, num, outside_as_slack)
     J, lo, up = s.met
     if J.shape[0] == 0:
         return x
@@ -261,7 +211,7 @@ def _refine_once(
     A correction that leaves a met row holds that row at the bound it crossed and is computed
     again (an active-set step on the structure); a candidate reached that way is kept only if
     no level is worse than at ``x`` (exact residuals, lexicographically)."""
-    s = _Structure(levels, x, num, outside_as_slack)
+    s = AnswerStructure(levels, x, num, outside_as_slack)
     for added in range(MAX_ADDED_HOLDS + 1):
         delta = _correction(s, x, num)
         candidate = x + delta
@@ -308,7 +258,7 @@ def _below_normwise_resolution(delta: np.ndarray, x: np.ndarray) -> bool:
     return not np.linalg.norm(delta) > x.size * np.finfo(float).eps * np.linalg.norm(x)
 
 
-def _correction(s: _Structure, x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
+def _correction(s: AnswerStructure, x: np.ndarray, num: CascadeNumerics) -> np.ndarray:
     """The step that solves the structure's lexicographic equality problem with exact
     residuals (held rows, then each level's least-squares rows, then minimum norm)."""
     n = x.size
@@ -335,7 +285,7 @@ def _correction(s: _Structure, x: np.ndarray, num: CascadeNumerics) -> np.ndarra
     return delta
 
 
-def _most_violated(s: _Structure, x, candidate, num: CascadeNumerics):
+def _most_violated(s: AnswerStructure, x, candidate, num: CascadeNumerics):
     """The met row (held or free) that the segment from ``x`` to the candidate leaves first,
     beyond what ``x`` did and beyond ``feasibility_tol · ‖ẏ‖`` (unit rows, exact residuals),
     as in an active set's ratio test: ``(index, at_upper)``, or None."""
@@ -377,8 +327,8 @@ def _no_level_worse(levels: list[StackedLevel], x, candidate, num: CascadeNumeri
     for level in levels:
         a, b = level_value(level, candidate), level_value(level, x)
         # round-off: relative, and that of representing ẏ (a level at 0 reads 1e-31 or 1e-33)
-        resolution = x.size * np.finfo(float).eps * stack_norm(level.J) * float(np.linalg.norm(x))
-        slack = num.lstsq_rcond * max(a, b) + resolution**2
+        resolution = x.size * np.finfo(float).eps * level.norm * float(np.linalg.norm(x))
+        slack = num.lstsq_rcond * max(a, b) + resolution * resolution  # inf, not raise
         if a > b + slack:
             return False
         if a < b - slack:

@@ -276,5 +276,5 @@ class KernelCascade:
             return 0, "numba kernel: a task's bounds are not of its number of rows"
         level = int(unset[0]) if unset.size else int(status.size)  # size: the min-norm stage
         return level, (
-            f"numba kernel: active set not certified within {MAX_ACTIVE_SET_ITERATIONS} updates"
+            f"numba kernel: active set not certified (at most {MAX_ACTIVE_SET_ITERATIONS} updates)"
         )

@@ -454,3 +454,17 @@ def test_solution_reports_active_sets_and_level_times(backend):
     sol = hqp.CascadeQP(backend).solve(levels)
     assert len(sol.level_times) == 2 and all(t >= 0 for t in sol.level_times)
     assert sol.active_sets[0].tolist() == [1] and sol.active_sets[1].size == 0
+
+
+def test_the_data_size_past_the_range_of_doubles_is_inf_not_an_exception():
+    """A runaway mission (q10-large on ``cascade-exact``) took the numpy path's size of the
+    data past 1e308, where a Python float's ``** 2`` raised OverflowError."""
+    from types import SimpleNamespace
+
+    from hqp.active_set import _squared_size
+
+    p = SimpleNamespace(E=np.array([[1e200]]), f=np.array([1.0]), offset=0.0)
+    with np.errstate(over="ignore"):
+        assert _squared_size(p, np.array([1e200])) == np.inf
+    p = SimpleNamespace(E=np.array([[3.0]]), f=np.array([4.0]), offset=1.0)
+    assert _squared_size(p, np.array([0.0])) == 49.0  # (3 · (0 + 1) + 4)²

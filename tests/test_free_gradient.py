@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import hqp
+import hqp.level_order
 import hqp.refine
 from hqp.backends import PREFERRED_BACKENDS
 from hqp.exact import accurate_transpose_products, double_double_residuals
@@ -105,3 +106,46 @@ def test_transpose_products_are_correctly_rounded_sums_of_exact_products():
         # correctly rounded up to the double addition of ``small``
         want = float(exact)
         assert math.isclose(got[j], want + small[j], rel_tol=0, abs_tol=abs(want) * 2**-52)
+
+
+def _judged(name, seed):
+    """Fuzz case ``(name, seed)``: its bounds, tasks and certified 50-digit optimum."""
+    levels = F.case(name, seed)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+    exact = lexmp.solve(bounds, list(answers.values()))
+    assert exact.certified
+    return bounds, tasks, answers, exact
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_a_polish_that_trades_lower_levels_back_is_kept_when_lexicographically_better(
+    monkeypatch,
+):
+    """``near-singular`` 1235003981 (fresh seed 1235): level 4 keeps ‖w‖² = 9 with σ_min
+    3.5e-6 left to it; the refined point had level 5 8.2e-9 relative above its optimum and
+    levels 6–8 up to 1.5e-8 below theirs. The polish moves ẏ 7.7e-4 along level 4's free
+    gradient and gives those back: lexicographically better (level 5 first), worse below.
+    Every level below a polished one is corrected again in what it has free, and the polish
+    is judged lexicographically: every backend meets every level."""
+    bounds, tasks, answers, exact = _judged("near-singular", 1235003981)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+
+    # The criterion can fail: kept only where no level gets worse (the rule before), level 7
+    # is missed.
+    def nowhere_worse(levels, x, num):
+        candidate = hqp.refine.polish(levels, x, num, hqp.refine.AnswerStructure(levels, x, num))
+        fa, fb = (
+            hqp.level_order.level_values(levels, candidate),
+            hqp.level_order.level_values(levels, x),
+        )
+        keep = hqp.level_order.better_nowhere_worse(levels, fa, fb, float(np.linalg.norm(x)))
+        return candidate if keep else x
+
+    monkeypatch.setattr(hqp.refine, "_polished", nowhere_worse)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 7

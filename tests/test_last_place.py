@@ -31,10 +31,14 @@ def _heavy_row_level(x_exact: np.ndarray):
     return stack([hqp.Equality(a, b)], 4), a, b
 
 
-def test_a_heavy_row_off_its_target_by_its_rounding_is_put_on_it_by_one_component():
+def test_a_heavy_row_off_its_target_by_its_rounding_is_put_on_it_by_one_component(monkeypatch):
     """A row whose own rounding (``eps · |a|·|ẏ|`` = 0.1 here) dwarfs the criterion's residual
     1e-5: one unit in the last place of a large component leaves it 1.5e-5·… off, and the
-    finest component (the fourth: ẏ₄ = 0.5) takes the residual to the rounding of that one."""
+    finest component (the fourth: ẏ₄ = 0.5) takes the residual to the rounding of that one
+    (the sweeps of one component, without the moves of two)."""
+    import hqp.last_place as LP
+
+    monkeypatch.setattr(LP, "search_pairs", lambda levels, x, f_start: x)
     x_exact = np.array([65536.0, -32768.0, 16384.0, 0.5])
     level, a, b = _heavy_row_level(x_exact)
     x = x_exact.copy()
@@ -120,12 +124,20 @@ def test_the_search_trades_no_level_for_another(monkeypatch):
     lexmp, bounds, tasks, answers, exact = _case(1227003870)
     for b, x in answers.items():
         assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
-    # The criterion can fail: with the lexicographic judgement, level 5 is missed.
+    # The criterion can fail: with the lexicographic judgement and moves of one component
+    # (as when the case was found; the moves of two meet level 5 even so), level 5 is missed.
     monkeypatch.setattr(
         LP, "improves", lambda levels, fa, fb, scale: LO.lex_order(levels, fa, fb, scale) < 0
     )
+    monkeypatch.setattr(LP, "search_pairs", lambda levels, x, f_start: x)
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 5
+
+
+def _one_component_only(monkeypatch):
+    import hqp.last_place as LP
+
+    monkeypatch.setattr(LP, "search_pairs", lambda levels, x, f_start: x)
 
 
 @pytest.mark.filterwarnings("ignore")
@@ -133,21 +145,148 @@ def test_a_level_the_criterion_sees_better_comes_before_the_levels_below(monkeyp
     """``scaled`` 1230003776 (fresh seed 1230): level 1's rows of norm 7.6e5–2.2e6 at
     ‖ẏ‖ = 1.1e7 move by 5e-3 per unit in the last place; the refined answer left level 1 at
     7.3e-10 (optimum 0, the rounded optimum 5.7e-11), two units in one component from the
-    rounded optimum. The move that meets level 1 makes levels 6 and 7 worse, so the search,
-    which traded no level for another, refused it. Level 1 comes first, and 7.3e-10 → 5.7e-11
-    is a difference the criterion sees (:func:`hqp.level_order.visibly_better`): every level
-    down to 6 is met now. Level 7 is beyond double precision there (the rounded optimum misses
-    it by 57×) and stays missed."""
+    rounded optimum. The move that meets level 1 makes levels 6 and 7 worse, so a search that
+    traded no level for another refused it. Level 1 comes first, and 7.3e-10 → 5.7e-11 is a
+    difference the criterion sees (:func:`hqp.level_order.visibly_better`): with moves of one
+    component, every level down to 6 is met, and level 7 (the rounded optimum misses it by
+    57×) only by the moves of two (:mod:`hqp.last_place_pairs`, below)."""
     import hqp.last_place as LP
     import hqp.level_order as LO
 
     lexmp, bounds, tasks, answers, exact = solved_scaled(1230003776, kernel=True)
+    rounded = lexmp.exact_residuals(bounds, exact.x)
+    assert F.first_wrong_level(rounded, exact.residuals) == 7  # the rounded optimum misses 7
     for b, x in answers.items():
-        got = lexmp.exact_residuals(bounds, x)
-        assert F.first_wrong_level(got, exact.residuals) == 7, b
-        rounded = lexmp.exact_residuals(bounds, exact.x)
-        assert F.first_wrong_level(rounded, exact.residuals) == 7  # beyond double precision
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    _one_component_only(monkeypatch)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 7
     # The criterion can fail: trading no level for another, level 1 is missed.
     monkeypatch.setattr(LP, "improves", LO.better_nowhere_worse)
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 1
+
+
+# (seed, the first level missed with moves of one component only): the rounded 50-digit
+# optimum misses the criterion at 7, 4 and 5 (1230003776, 1233004393, 2213006724).
+PAIR_CASES = [(1230003776, 7), (1233004393, 7), (2213006724, 5)]
+
+
+@pytest.mark.filterwarnings("ignore")
+@pytest.mark.parametrize("seed, level", PAIR_CASES)
+def test_levels_the_rounded_optimum_misses_are_met_by_moving_two_components(
+    seed, level, monkeypatch
+):
+    """Fuzz cases whose 50-digit optimum rounded to double misses a level's criterion (heavy
+    rows, ‖ẏ‖ ~ 1e7): a double a few units away in two components meets every level, on every
+    backend and the kernel (docs/numerics.md §2 step 10)."""
+    lexmp, bounds, tasks, answers, exact = solved_scaled(seed, kernel=True)
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, exact.x), exact.residuals) is not None
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: with moves of one component only.
+    _one_component_only(monkeypatch)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == level
+
+
+def _two_heavy_rows():
+    """Two equality rows of norm ~3e6 that ``x_exact`` (exactly representable) meets exactly."""
+    a = np.array([[1.0e6, -2.0e6, 1.5e6, 3.0, 5.0], [2.0e6, 1.0e6, -1.0e6, 7.0, 2.0]])
+    x_exact = np.array([65536.0, -32768.0, 16384.0, 0.5, 0.25])
+    b = a @ x_exact
+    assert not exact_residuals(a, x_exact, b).any()
+    return stack([hqp.Equality(a, b)], 5), a, b, x_exact
+
+
+def test_two_heavy_rows_off_by_two_components_are_put_back_by_a_move_of_two(monkeypatch):
+    """Two heavy rows, each off by its rounding because ẏ₁ and ẏ₂ are one unit off: no single
+    component moves both back (their residuals are not in the ratio of any column), a move of
+    both does — the search finds it, the sweeps of one component alone do not."""
+    level, a, b, x_exact = _two_heavy_rows()
+    x = x_exact.copy()
+    x[:2] = np.nextafter(x[:2], np.inf)
+    off = exact_residuals(a, x, b)
+    assert np.all(off != 0) and off @ off > 1e-10  # ‖w‖² beyond the criterion's 1e-10
+    found = search_last_places([level], x)
+    assert np.array_equal(found, x_exact)
+    _one_component_only(monkeypatch)
+    alone = search_last_places([level], x)
+    assert np.any(exact_residuals(a, alone, b) != 0)
+
+
+def test_the_moves_of_two_are_predicted_as_evaluated():
+    """The search's linear prediction of every move's level value is the exact evaluation at
+    the moved double (to rounding), for moves that cross no power of 2."""
+    from hqp.last_place_pairs import _Moves
+
+    level, a, b, x_exact = _two_heavy_rows()
+    x = x_exact + np.array([3, -2, 1, 0, 0]) * np.spacing(np.abs(x_exact))
+    moves = _Moves([level], x, float(np.linalg.norm(x)))
+    found, predicted = moves.improving(np.array([np.inf]))
+    assert found.shape[0] > 10
+    for move, f in zip(found, predicted, strict=True):
+        moved = x + moves.dense(move) * np.spacing(np.abs(x))
+        w = exact_residuals(a, moved, b)
+        assert f[0] == pytest.approx(w @ w, rel=1e-9, abs=1e-30)
+
+
+def test_the_comparisons_broadcast_over_candidates_as_they_judge_one():
+    """``improves`` and its two parts on many candidates at once give, row by row, what the
+    definitions written as loops give (random level values, ties and visible gains mixed)."""
+    import hqp.level_order as LO
+
+    rng = np.random.default_rng(7)
+    levels = [stack([hqp.Equality(rng.normal(size=(2, 3)), np.zeros(2))], 3) for _ in range(4)]
+    fb = 10.0 ** rng.uniform(-14, -8, size=4)
+    fa = fb * (1 + rng.choice([-1.0, 1.0], size=(500, 4)) * 10.0 ** rng.uniform(-4, 2, (500, 4)))
+    fa = np.abs(fa)
+    scale = 1e3
+
+    def loop_tie(level, a, c):
+        band = (1e-2 * np.finfo(float).eps * level.norm * scale) ** 2
+        return max(band, 0.1 * (1e-10 + 1e-8 * min(a, c)))
+
+    def loop_better_nowhere_worse(f):
+        better = False
+        for level, a, c in zip(levels, f, fb, strict=True):
+            if a > c + loop_tie(level, a, c):
+                return False
+            better = better or a < c - loop_tie(level, a, c)
+        return better
+
+    def loop_visibly_better(f):
+        for level, a, c in zip(levels, f, fb, strict=True):
+            if a > c + loop_tie(level, a, c):
+                return False
+            if c - a > 1e-10 + 1e-8 * a:
+                return True
+        return False
+
+    bnw = LO.better_nowhere_worse(levels, fa, fb, scale)
+    vis = LO.visibly_better(levels, fa, fb, scale)
+    assert list(bnw) == [loop_better_nowhere_worse(f) for f in fa]
+    assert list(vis) == [loop_visibly_better(f) for f in fa]
+    assert list(LO.improves(levels, fa, fb, scale)) == list(bnw | vis)
+    assert 0 < bnw.sum() < 500 and 0 < vis.sum() < 500  # the draw has both outcomes
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_two_readings_are_compared_with_ties_within_the_rounding_band_only(monkeypatch):
+    """``near-singular`` 1235004322 (fresh seed 1235): the first reading's level 1 reads
+    6.9e-21 against the second's 9.6e-22 (optimum 0; rounding band 1e-23) and buys level 3 a
+    value 3.4e-8 relative *below* its optimum. With the criterion's ties that reading was kept
+    on every solver; compared within the rounding band, the second (the rounded optimum) is."""
+    levels = F.case("near-singular", 1235004322)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    tasks = F.to_hqp(levels)
+    lexmp = pytest.importorskip("lexmp")
+    answers = {b: hqp.CascadeQP(b).solve(tasks).x for b in BACKENDS}
+    exact = lexmp.solve(bounds, list(answers.values()))
+    assert exact.certified
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: with the criterion's ties, level 3 is missed.
+    monkeypatch.setattr(R, "_reading_compare", R._lex_compare)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3

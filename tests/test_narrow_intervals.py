@@ -87,14 +87,14 @@ def test_the_refinement_holds_a_narrow_interval_at_its_nearer_bound():
     correction would move it across the interval (fuzz ``scaled`` 2213006791: a row of norm
     1e6 with an interval 1.9e-6 wide moved off the 50-digit optimum's bound). Fails on the rule
     before (the lower bound whenever both are near: commit d969dd8)."""
+    from hqp.answer_structure import AnswerStructure
     from hqp.hierarchy import stack
-    from hqp.refine import _Structure
 
     level = stack([hqp.Inequality(np.array([[1e6, 0.0]]), np.zeros(1), np.ones(1))], 2)
     x = np.array([1e-6 * (1 - 1e-12), 2e6])  # the row at 1 − 1e-12: its upper bound
-    assert _Structure([level], x, NUM).h.tolist() == [1.0]
+    assert AnswerStructure([level], x, NUM).h.tolist() == [1.0]
     x[0] = 1e-18  # and at the lower bound when that is the nearer one
-    assert _Structure([level], x, NUM).h.tolist() == [0.0]
+    assert AnswerStructure([level], x, NUM).h.tolist() == [0.0]
 
 
 def no_farther_than_the_rounded_optimum(bounds, exact, x) -> bool:

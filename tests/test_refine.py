@@ -19,6 +19,7 @@ from test_narrow_intervals import both_sides_rule, solved_scaled, without_the_ru
 import hqp
 import hqp.active_set
 import hqp.cascade
+from hqp.answer_structure import AnswerStructure
 from hqp.backends import PREFERRED_BACKENDS
 from hqp.exact import exact_residuals
 
@@ -142,7 +143,7 @@ def test_refinement_puts_near_singular_levels_on_their_50_digit_optimum(seed, mo
     if seed == 77000309:
         return  # unrefined, this one is met too with numpy 2.4 / scipy 1.17 (main as well)
     # The criterion can fail: without the refinement the same cascade misses the optimum.
-    monkeypatch.setattr(hqp.cascade, "refine", lambda levels, x, num: x)
+    monkeypatch.setattr(hqp.cascade, "refine", lambda levels, x, num, finish: finish(levels, x))
     unrefined = _solve("near-singular", seed)
     assert F.first_wrong_level(unrefined.residuals, exact.residuals) is not None
 
@@ -287,6 +288,9 @@ def test_corrections_beyond_one_unit_of_a_component_are_applied(seed, backend, l
 
     without_the_rules_of_seed_1226(monkeypatch)
     monkeypatch.setattr(hqp.refine, "_below_resolution", _normwise_resolution)
+    # and without the polish: since its lower levels are corrected again (2026-12-25) it meets
+    # 2412007270 there as well
+    monkeypatch.setattr(hqp.refine, "_polished", lambda levels, x, num: x)
     sol = _solve("scaled", seed, backend)
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) == level
 
@@ -324,11 +328,11 @@ def test_rows_left_outside_beyond_their_rounding_are_read_as_slack_rows(monkeypa
     row = hqp.Inequality(np.array([[1.0, 1.0]]), np.full(1, 1e6), np.full(1, np.inf))
     level = stack([row], 2)
     x = np.array([-1e-7, 1e6])  # 1e-7 outside: below 1e-12 · ‖ẏ‖, beyond eps · |J|·|ẏ| = 2e-10
-    assert R._Structure([level], x, NUM).h.tolist() == [1e6]  # held, as before
-    read = R._Structure([level], x, NUM, outside_as_slack=True)
+    assert AnswerStructure([level], x, NUM).h.tolist() == [1e6]  # held, as before
+    read = AnswerStructure([level], x, NUM, outside_as_slack=True)
     assert read.H.shape[0] == 0 and read.ls[0][0].shape[0] == 1  # a slack row at its bound
     x[0] = -1e-11  # outside by less than its rounding: held either way
-    assert R._Structure([level], x, NUM, outside_as_slack=True).h.tolist() == [1e6]
+    assert AnswerStructure([level], x, NUM, outside_as_slack=True).h.tolist() == [1e6]
 
     _, bounds, tasks, answers, exact = solved_scaled(1224003697)
     for b, x in answers.items():
@@ -359,7 +363,7 @@ def test_met_rows_outside_beyond_their_rounding_are_read_as_slack_rows_too(monke
     row = hqp.Inequality(np.array([[1.0, 1.0]]), np.full(1, 1e6), np.full(1, np.inf))
     level = stack([row], 2)
     x = np.array([-1e-5, 1e6])  # outside by 1e-5: not held (> 1.4e-6), not slack (< 1e-3)
-    plain = R._Structure([level], x, NUM)
+    plain = AnswerStructure([level], x, NUM)
     assert plain.H.shape[0] == 0 and plain.ls[0][0].shape[0] == 0  # met, free
     assert R._reads_differently([level], x, NUM)  # a slack row at its lower bound when exact
     x[0] = -1e-11  # outside by less than its rounding (2.2e-10): held either way
@@ -374,8 +378,8 @@ def test_met_rows_outside_beyond_their_rounding_are_read_as_slack_rows_too(monke
         # The criterion can fail: with only held rows compared (the rule of 1224003697),
         # level 0 is missed.
         def held_only(levels, x, num):
-            held = R._Structure(levels, x, num)._held
-            return bool((held & ~R._Structure(levels, x, num, True)._held).any())
+            held = AnswerStructure(levels, x, num)._held
+            return bool((held & ~AnswerStructure(levels, x, num, True)._held).any())
 
         without_the_rules_of_seed_1226(monkeypatch)
         monkeypatch.setattr(R, "_reads_differently", held_only)
