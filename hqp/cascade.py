@@ -41,6 +41,7 @@ from .backends import (
     resolve_backend,
     solve_dense_qp,
 )
+from .bound_scale import bound_scale, scaled, unscaled
 from .cascade_run import _Run
 from .errors import BackendError, ConfigurationError
 from .hierarchy import Level
@@ -152,6 +153,9 @@ class CascadeQP:
 
     def solve(self, levels: Sequence[Level]) -> Solution:
         """Solve ``levels`` (highest priority first) and return the :class:`Solution`."""
+        factor = bound_scale(levels)
+        if factor != 1.0:  # bounds near the range of doubles (hqp.bound_scale)
+            return unscaled(self.solve(scaled(levels, factor)), factor)
         if self._fast is not None:
             return self._fast.solve(levels)
         start = time.perf_counter()
