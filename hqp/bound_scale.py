@@ -5,8 +5,9 @@ The lexicographic optimum is positively homogeneous in the bounds: scaling every
 slacks by ``α`` (each level is a least squares ``min ‖dist(J ẏ, [αl, αu])‖``, the damping and
 minimum-norm terms are quadratic in ``ẏ`` too), and every decision of the solver is relative
 to the rows and to ``‖ẏ‖`` (docs/numerics.md §1). With ``α`` a power of two the scaling is
-exact. So a hierarchy whose largest finite bound exceeds :data:`BOUND_RESCALE_LIMIT` is solved
-with its bounds brought into ``[0.5, 1)`` and the answer scaled back: its optimum may be
+exact. So when a hierarchy's answer is not finite and its largest finite bound exceeds
+:data:`BOUND_RESCALE_LIMIT`, it is solved again with its bounds brought into ``[0.5, 1)`` and
+the answer scaled back (:meth:`hqp.CascadeQP.solve`): its optimum may be
 representable (‖ẏ‖ ~ 1e280 on the runaway mission q10-large with ``cascade-exact``, rows of
 norm 1) while the squares the solve forms are not (``inf`` components came back, silently).
 """

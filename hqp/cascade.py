@@ -153,11 +153,18 @@ class CascadeQP:
 
     def solve(self, levels: Sequence[Level]) -> Solution:
         """Solve ``levels`` (highest priority first) and return the :class:`Solution`."""
+        sol = self._fast.solve(levels) if self._fast is not None else self._solve(levels)
+        if np.all(np.isfinite(sol.x)):
+            return sol
+        # Bounds near the range of doubles (hqp.bound_scale): read only when the answer is not
+        # finite, since reading every task's bounds costs more than a mission step's solve.
         factor = bound_scale(levels)
-        if factor != 1.0:  # bounds near the range of doubles (hqp.bound_scale)
-            return unscaled(self.solve(scaled(levels, factor)), factor)
-        if self._fast is not None:
-            return self._fast.solve(levels)
+        if factor == 1.0:
+            return sol
+        return unscaled(self.solve(scaled(levels, factor)), factor)
+
+    def _solve(self, levels: Sequence[Level]) -> Solution:
+        """The numpy cascade on ``levels`` as given."""
         start = time.perf_counter()
         n = hierarchy.validate(levels)
         stacked = [hierarchy.stack(level, n) for level in levels]
