@@ -5,7 +5,8 @@ and the command ``ẏ`` computed at each step) and the scenario's criteria; noth
 
 Definitions:
 
-* **success**: every criterion of the scenario passes (same criteria for every solver).
+* **success**: every criterion of the scenario passes (same criteria for every solver) and the
+  simulator did not stop the run (``stopped``: its state was no longer finite).
 * **time to finish action** ``a``: the mission time at which ``a``'s trigger held (NaN if never).
 * **final values**: each task's logged value (``value_<task>``: altitude, tilt, distance, …)
   at the last step at which the task belonged to
@@ -36,6 +37,7 @@ import warnings
 
 import numpy as np
 from hqp.scenarios import schema
+from hqp.scenarios.criteria import succeeded
 
 #: Shift of the shifted geometric mean of per-step times (µs), as qpbenchmark uses a shift.
 SGM_SHIFT_US = 10.0
@@ -149,7 +151,8 @@ def run_metrics(traj, scenario) -> dict:
     with warnings.catch_warnings():  # an all-NaN selection yields NaN, which fails the criterion
         warnings.simplefilter("ignore", RuntimeWarning)
         results = [c.evaluate(traj) for c in scenario.criteria]
-    row["success"] = bool(results) and all(r["passed"] for r in results)
+    row["success"] = succeeded(traj, results)
+    row["stopped"] = traj.stopped
     row["criteria_passed"] = f"{sum(r['passed'] for r in results)}/{len(results)}"
     for r in results:
         key = slug(r["name"])

@@ -202,7 +202,7 @@ def _judge(row: dict, sc, traj, solver: str) -> None:
         row[f"crit_{key}"], row[f"reached_{key}"] = r["value"], r["reached_at"]
         row[f"pass_{key}"] = r["passed"] if judged else None
     row["judged"] = judged
-    row["success"] = all(r["passed"] for r in results) if judged else None
+    row["success"] = judge.succeeded(traj, results) if judged else None
     row["criteria_passed"] = f"{sum(r['passed'] for r in results)}/{len(results)}"
 
 

@@ -27,6 +27,7 @@ from .targets import TARGET_CASCADE_US, TARGET_ICAT_US
 def _passed_cell(a: dict) -> str:
     """``k/n judged`` (runs with a verdict only), or that no run was judged (quick horizons)."""
     errored = f" ({a['errors']} errored)" if a["errors"] else ""
+    errored += f" ({a['stopped']} stopped)" if a.get("stopped") else ""
     if not a["judged"]:
         return "not judged (quick)" + errored
     return f"{a['passed']}/{a['judged']} judged" + errored

@@ -52,6 +52,7 @@ def _solver_aggregate(result, solver: str, common: list[str]) -> dict:
         "runs": len(rows),
         "judged": len(judged),
         "errors": len(rows) - len(ok),
+        "stopped": sum(bool(r.get("stopped")) for r in ok),  # state not finite: a failed run
         "passed": passed,
         "success_rate": 100.0 * passed / len(judged) if judged else math.nan,
         "sgm_step_us": shifted_geometric_mean([r["step_median_us"] for r in on_common]),

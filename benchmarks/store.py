@@ -30,7 +30,14 @@ MANIFEST = "manifest.json"
 #: Format of the stored files; bump when they change incompatibly.
 STORE_VERSION = 1
 #: Trajectory fields kept beside the columns (what figures and criteria read).
-TRAJECTORY_META = ("action_names", "task_params", "completed_at", "complete", "transition_time")
+TRAJECTORY_META = (
+    "action_names",
+    "task_params",
+    "completed_at",
+    "complete",
+    "transition_time",
+    "stopped",
+)
 
 
 def root(out) -> Path:

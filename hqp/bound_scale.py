@@ -5,7 +5,8 @@ The lexicographic optimum is positively homogeneous in the bounds: scaling every
 slacks by ``α`` (each level is a least squares ``min ‖dist(J ẏ, [αl, αu])‖``, the damping and
 minimum-norm terms are quadratic in ``ẏ`` too), and every decision of the solver is relative
 to the rows and to ``‖ẏ‖`` (docs/numerics.md §1). With ``α`` a power of two the scaling is
-exact. So when a hierarchy's answer is not finite and its largest finite bound exceeds
+exact. So when a hierarchy's answer is not finite or beyond :data:`BOUND_RESCALE_LIMIT`, and
+its largest finite bound exceeds
 :data:`BOUND_RESCALE_LIMIT`, it is solved again with its bounds brought into ``[0.5, 1)`` and
 the answer scaled back (:meth:`hqp.CascadeQP.solve`): its optimum may be
 representable (‖ẏ‖ ~ 1e280 on the runaway mission q10-large with ``cascade-exact``, rows of
@@ -39,6 +40,21 @@ def bound_scale(levels: Sequence[Sequence]) -> float:
             for side in (task.lower, task.upper):
                 finite = np.abs(side[np.isfinite(side)])
                 largest = max(largest, float(finite.max())) if finite.size else largest
+    return _power_of_two_below(largest)
+
+
+def stacked_bound_scale(stacked: Sequence) -> float:
+    """:func:`bound_scale` of levels already stacked (:class:`hqp.hierarchy.StackedLevel`): one
+    pass over every bound at once, so that the numpy path can read it before it solves (its
+    refinement's exact residuals of such an answer overflow; scipy then refused them)."""
+    sides = [level.lower for level in stacked] + [level.upper for level in stacked]
+    bounds = np.abs(np.concatenate(sides)) if sides else np.zeros(0)
+    finite = bounds[bounds < np.inf]
+    return _power_of_two_below(float(finite.max()) if finite.size else 0.0)
+
+
+def _power_of_two_below(largest: float) -> float:
+    """The power of two that brings ``largest`` into ``[0.5, 1)``, or 1.0 within the limit."""
     if not largest > BOUND_RESCALE_LIMIT:
         return 1.0
     return math.ldexp(1.0, -math.frexp(largest)[1])

@@ -41,7 +41,13 @@ from .backends import (
     resolve_backend,
     solve_dense_qp,
 )
-from .bound_scale import bound_scale, scaled, unscaled
+from .bound_scale import (
+    BOUND_RESCALE_LIMIT,
+    bound_scale,
+    scaled,
+    stacked_bound_scale,
+    unscaled,
+)
 from .cascade_run import _Run
 from .errors import BackendError, ConfigurationError
 from .hierarchy import Level
@@ -154,10 +160,11 @@ class CascadeQP:
     def solve(self, levels: Sequence[Level]) -> Solution:
         """Solve ``levels`` (highest priority first) and return the :class:`Solution`."""
         sol = self._fast.solve(levels) if self._fast is not None else self._solve(levels)
-        if np.all(np.isfinite(sol.x)):
-            return sol
+        if np.all(np.abs(sol.x) < BOUND_RESCALE_LIMIT) or "bounds_scaled_by" in sol.extras:
+            return sol  # (the comparison is false on NaN too)
         # Bounds near the range of doubles (hqp.bound_scale): read only when the answer is not
-        # finite, since reading every task's bounds costs more than a mission step's solve.
+        # finite or beyond the limit (its squares near overflow, its levels' comparisons with
+        # them), since reading every task's bounds costs more than a mission step's solve.
         factor = bound_scale(levels)
         if factor == 1.0:
             return sol
@@ -168,6 +175,9 @@ class CascadeQP:
         start = time.perf_counter()
         n = hierarchy.validate(levels)
         stacked = [hierarchy.stack(level, n) for level in levels]
+        factor = stacked_bound_scale(stacked)
+        if factor != 1.0:  # bounds near the range of doubles (hqp.bound_scale)
+            return unscaled(self._solve(scaled(levels, factor)), factor)
         run = _Run(self, n)
         status, level_times = [], []
         for k, level in enumerate(stacked, start=1):

@@ -31,7 +31,13 @@ import numpy as np
 
 from .exact import _SPLIT_LIMIT, accurate_transpose_products, double_double_residuals
 from .hierarchy import StackedLevel
-from .numerics import MULTIPLIER_REFINEMENTS, POLISH_STEP_FLOORS, CascadeNumerics, numerical_rank
+from .numerics import (
+    MULTIPLIER_REFINEMENTS,
+    POLISH_RESIDUAL_ROUNDINGS,
+    POLISH_STEP_FLOORS,
+    CascadeNumerics,
+    numerical_rank,
+)
 
 
 def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, structure):
@@ -59,6 +65,10 @@ def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, stru
             at_floor = floor > eps * float(np.linalg.norm(y))
             if at_floor or needed:
                 hi, lo = double_double_residuals(J, y, target)
+                at_floor = at_floor and _beyond_rounding(J, y, target, hi + lo)
+                if not (at_floor or needed):
+                    C = np.vstack([C, J])
+                    continue
                 step = Z @ _gauss_newton(J, hi, lo, C, Z, sv[:rank], Vt[:rank])
                 if at_floor and not np.linalg.norm(step) <= POLISH_STEP_FLOORS * floor:
                     return x  # not a correction at the floor: the structure is not the answer's
@@ -66,6 +76,17 @@ def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, stru
                 y = y + step
         C = np.vstack([C, J])
     return y if needed else x
+
+
+def _beyond_rounding(J: np.ndarray, y: np.ndarray, target: np.ndarray, r: np.ndarray) -> bool:
+    """Does some row's residual ``r`` exceed :data:`POLISH_RESIDUAL_ROUNDINGS` of its own
+    rounding, ``eps · (|a|·|ẏ| + |t|)``? A level whose rows are all met to that is at the
+    rounding of ``ẏ``: its floor is the round-off's, and a step on it trades a light row's
+    exactness for a heavy row's rounding (fuzz ``scaled`` 1238004208: level 2's rows of norm
+    6.7e5 and 5.9e-6, both met by the optimum; the step left the light one 5.9e-10 relative
+    off, which no level value sees, and level 3, rows of norm 1.9e6, 2.5e-8 below its optimum)."""
+    rounding = np.finfo(float).eps * (np.abs(J) @ np.abs(y) + np.abs(target))
+    return bool(np.any(np.abs(r) > POLISH_RESIDUAL_ROUNDINGS * rounding))
 
 
 def _unit(A: np.ndarray) -> np.ndarray:

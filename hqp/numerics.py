@@ -157,6 +157,13 @@ MULTIPLIER_REFINEMENTS = 3
 #: is an estimate (normwise, ``σ_min`` of the level's rows in its free space).
 POLISH_STEP_FLOORS = 1e3
 
+#: Units of a row's own rounding (``eps · (|a|·|ẏ| + |t|)``) that some residual of a level
+#: must exceed for the polish of large residuals (:mod:`hqp.free_gradient`) to act on it: a
+#: level met to its rounding has no large residual, only round-off, and polishing that moved
+#: a light row off its target (``scaled`` 1238004208). Four, as ``SIGN_ROUNDINGS``: the
+#: rounding of the row's value, of its target and of their difference, with room.
+POLISH_RESIDUAL_ROUNDINGS = 4.0
+
 #: Sweeps of the search among the doubles next to the refined answer (:mod:`hqp.last_place`)
 #: over the heavy rows left off their targets. On the seven cases of fresh seed 1226 it
 #: reached (docs/numerics.md §6) one sweep met every level a search can; the second retries

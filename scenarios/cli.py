@@ -188,6 +188,8 @@ def _run(args: argparse.Namespace) -> int:
         t = c["reached_at"]
         reached = f", met from t = {t:.2f} s" if math.isfinite(t) else ""
         print(f"  [{mark}] {c['name']}: {c['value']:.4g} ({c['op']} {c['threshold']:g}){reached}")
+    if summary["stopped"]:
+        print(f"  [BAD] the simulator ended the run: {summary['stopped']}")
     if not summary["judged"]:
         print("  (shortened horizon: the criteria speak of the whole mission; verdict not judged)")
     return 0 if summary["passed"] or not summary["judged"] else 1

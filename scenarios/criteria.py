@@ -16,7 +16,9 @@ Two facts beside the verdict (docs/fidelity.md):
   per-step value meets the threshold until the end of the selection: "goal reached at t".
 * :func:`judged` — criteria speak of the whole mission, so a run on a shortened horizon (the
   quick bench, ``hqp run --quick``) that neither covered the scenario's duration nor
-  completed its mission is *not judged*: its values are shown, its verdict is not.
+  completed its mission is *not judged*: its values are shown, its verdict is not. A run the
+  simulator *stopped* (``Trajectory.stopped``: its state left the doubles) is judged, and
+  fails (:func:`succeeded`).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 
 from .measures import METRICS, SERIES
 
-__all__ = ["METRICS", "SERIES", "Criterion", "judged"]
+__all__ = ["METRICS", "SERIES", "Criterion", "judged", "succeeded"]
 
 #: Relative slack when deciding that a run covered its scenario's horizon (one step of 5 ms
 #: is lost to rounding of ``duration / dt``).
@@ -97,7 +99,14 @@ class Criterion:
 
 
 def judged(traj, duration: float, dt: float) -> bool:
-    """Whether a run's verdict counts: it covered the scenario's ``duration`` (s) or its
-    mission completed."""
+    """Whether a run's verdict counts: it covered the scenario's ``duration`` (s), its mission
+    completed, or the simulator stopped it (a state that is not finite ends the mission)."""
     steps = traj.columns["t"].size
-    return bool(traj.complete or steps + HORIZON_SLACK_STEPS >= int(round(duration / dt)))
+    covered = steps + HORIZON_SLACK_STEPS >= int(round(duration / dt))
+    return bool(traj.complete or traj.stopped or covered)
+
+
+def succeeded(traj, results: list[dict]) -> bool:
+    """A run's verdict from its criteria ``results``: every one passed, and the simulator did
+    not stop the run (a stopped run fails whatever its criteria read on the steps it had)."""
+    return bool(results) and all(r["passed"] for r in results) and not traj.stopped

@@ -8,11 +8,11 @@ and the simulator depends on the loader: here the dependency points one way only
 from __future__ import annotations
 
 from . import spec
-from .criteria import judged
+from .criteria import judged, succeeded
 from .simulator import Simulation
 from .solvers import make_solver
 
-__all__ = ["evaluate_all", "judged", "run_baseline"]
+__all__ = ["evaluate_all", "judged", "run_baseline", "succeeded"]
 
 
 def evaluate_all(scenario, traj, solver: str | None = None, baselines=None) -> list[dict]:

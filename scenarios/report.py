@@ -50,6 +50,7 @@ def _run_facts(traj: Trajectory) -> dict:
         "task_params": {n: _jsonable(p) for n, p in traj.task_params.items()},
         "completed_at": [float(t) for t in traj.completed_at],
         "complete": bool(traj.complete),
+        "stopped": traj.stopped,
         "transition_time": float(traj.transition_time),
     }
 
@@ -166,6 +167,7 @@ def _trajectory(raw: dict[str, np.ndarray], facts: dict) -> Trajectory:
         completed_at=list(facts["completed_at"]),
         complete=bool(facts["complete"]),
         transition_time=float(facts["transition_time"]),
+        stopped=str(facts.get("stopped", "")),
         task_kinds=dict(facts["task_kinds"]),
     )
 
@@ -186,7 +188,8 @@ def summarize(scenario, solver: str, traj: Trajectory, wall_time: float) -> dict
         "method": name.method,
         "backend": name.backend or "",
         "damping": name.damping,
-        "passed": all(c["passed"] for c in criteria),
+        "passed": judge.succeeded(traj, criteria),
+        "stopped": traj.stopped,
         "judged": judge.judged(traj, scenario.duration, scenario.dt),
         "criteria": criteria,
         "steps": int(step.size),

@@ -3,15 +3,22 @@
 A step: kinematics → tasks (Jacobians, references, activations) → solve → integrate →
 update the mission phase → log. The logged row at ``t`` is the state at ``t`` and the command
 computed at ``t``.
+
+A run whose state leaves the doubles (a runaway command integrated until a component is inf, or
+kinematics of such a state that are not finite) cannot take another step: the simulator ends it
+there, as a failed mission that says why (``Trajectory.stopped``), instead of raising.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import hqp.robots as robots
 import numpy as np
+
+from hqp.errors import NonFiniteError
 
 from . import schema
 from .controller import Controller
@@ -34,6 +41,9 @@ class Trajectory:
     steps: list = field(default_factory=list)  # per-step StepResult, when kept
     transition_time: float = 0.0  # s, the mission's action transition time (for criteria)
     task_kinds: dict[str, str] = field(default_factory=dict)  # task name -> task type
+    #: Why the simulator ended the run before its horizon and its mission's end ("" when it
+    #: did not): the state or the step's kinematics were no longer finite.
+    stopped: str = ""
 
     def column_names(self) -> list[str]:
         return list(self.columns)
@@ -74,28 +84,21 @@ class Simulation:
         task_kinds = {name: kind for name, (kind, _) in sc.tasks.items()}
         log = _Log(n_steps, schema.trajectory_columns(model.n_arm, task_kinds))
         steps = []
+        stopped = ""
         for i in range(n_steps):
             t = i * sc.dt
-            # The simulated sensor and disturbance are the world, not the controller: they stay
-            # outside the timing (step = kinematics + controller step).
-            altitude = self._altitude(pose)
-            start = time.perf_counter()
-            kin = model.trusted_kinematics(pose, q)  # the loop's own fresh arrays
-            ctx = Context(t=t, kin=kin, model=model, altitude=altitude)
-            kin_time = time.perf_counter() - start
-            disturbance = self._disturbance(t, kin)
-            start = time.perf_counter()
-            result = self.controller.step(ctx, disturbance)
-            step_time = kin_time + (time.perf_counter() - start)
-            applied = result.command.copy()
-            if disturbance is not None:
-                applied[model.n_arm :] += disturbance
-            row = self._row(t, pose, q, kin, ctx, result, disturbance)
-            row.update(kinematics_time=kin_time, step_time=step_time)
-            log.record(i, row)
-            if keep_steps:
-                steps.append(result)
-            pose, q = model.integrate(pose, q, applied, sc.dt, method=sc.integration)
+            try:
+                result, applied = self._step(t, pose, q, log, i)
+                if keep_steps:
+                    steps.append(result)
+                _require_finite("the command ẏ", applied)
+                pose, q = model.integrate(pose, q, applied, sc.dt, method=sc.integration)
+                _require_finite("the integrated pose η", pose)
+                _require_finite("the integrated joints q", q)
+            except NonFiniteError as err:
+                stopped = f"stopped at t = {t:.3f} s: {err}"
+                log.truncate(i + int(log.recorded(i)))
+                break
             self.mission.update(t + sc.dt, result.values)
             if progress is not None:
                 progress(1)
@@ -111,7 +114,31 @@ class Simulation:
             steps=steps,
             transition_time=self.mission.transition_time,
             task_kinds=task_kinds,
+            stopped=stopped,
         )
+
+    def _step(self, t: float, pose, q, log: _Log, i: int):
+        """One control step at ``t`` from state ``(pose, q)``, logged as row ``i``: the
+        controller's result and the command applied (the disturbance added)."""
+        model = self.model
+        # The simulated sensor and disturbance are the world, not the controller: they stay
+        # outside the timing (step = kinematics + controller step).
+        altitude = self._altitude(pose)
+        start = time.perf_counter()
+        kin = model.trusted_kinematics(pose, q)  # the loop's own fresh arrays
+        ctx = Context(t=t, kin=kin, model=model, altitude=altitude)
+        kin_time = time.perf_counter() - start
+        disturbance = self._disturbance(t, kin)
+        start = time.perf_counter()
+        result = self.controller.step(ctx, disturbance)
+        step_time = kin_time + (time.perf_counter() - start)
+        applied = result.command.copy()
+        if disturbance is not None:
+            applied[model.n_arm :] += disturbance
+        row = self._row(t, pose, q, kin, ctx, result, disturbance)
+        row.update(kinematics_time=kin_time, step_time=step_time)
+        log.record(i, row)
+        return result, applied
 
     def _row(self, t, pose, q, kin, ctx, result, disturbance) -> dict[str, float]:
         """The logged values of one step, by schema column (timings of the step aside)."""
@@ -156,6 +183,16 @@ class Simulation:
         return np.concatenate([wRv.T @ coord.velocity(t), np.zeros(3)])
 
 
+def _require_finite(what: str, values: np.ndarray) -> None:
+    """NonFiniteError naming ``what`` and its components that are not finite (the integrator
+    and the next step's kinematics trust the state)."""
+    if math.isfinite(values.sum()):  # NaN and inf propagate through a sum: all finite
+        return
+    bad = np.flatnonzero(~np.isfinite(values))  # a finite sum's overflow is no failure
+    if bad.size:
+        raise NonFiniteError(f"{what} is not finite at components {bad.tolist()}")
+
+
 def _parameters(task) -> dict:
     """A task's public attributes (its parameters), not the arrays it precomputes from them."""
     return {k: v for k, v in vars(task).items() if not k.startswith("_")}
@@ -166,10 +203,16 @@ class _Log:
 
     def __init__(self, n: int, columns: list[schema.Column]):
         self.columns = {col.name: np.full(n, np.nan) for col in columns}
+        self._rows = 0
 
     def record(self, i: int, row: dict[str, float]) -> None:
         for key, value in row.items():
             self.columns[key][i] = value
+        self._rows = i + 1
+
+    def recorded(self, i: int) -> bool:
+        """Whether row ``i`` was recorded."""
+        return self._rows > i
 
     def truncate(self, n: int) -> None:
         self.columns = {k: v[:n] for k, v in self.columns.items()}

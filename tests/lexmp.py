@@ -367,6 +367,8 @@ def _level(level, locks, held, seg):
             continue
         if not _meets_locks(locks, movable, x, scale):
             return x, False, it + 1  # a held lock the rank left out is violated: degenerate
+        if _release_off_bound(locks, held, x, scale):
+            continue
         g, gscale, small = _gradient(level, x, scale)
         if small:
             return x, True, it + 1  # every slack is 0: nothing is below it
@@ -519,6 +521,27 @@ def _meets_locks(locks, movable, x, scale) -> bool:
         if movable[i] and (y < locks.lo[i] - tol or y > locks.hi[i] + tol):
             return False
     return True
+
+
+def _release_off_bound(locks, held, x, scale) -> bool:
+    """Release the held locks that ``x`` leaves off their bound (beyond the definition's
+    activity tolerance); False if every held lock is on it.
+
+    More held locks than free directions (a degenerate guess) are imposed only as far as
+    they are independent: the dependent one is not solved for and may end inside its
+    interval, where it is no constraint and may carry no multiplier. Left held, the
+    sign-correct multipliers of :func:`_signed_multipliers` could lean on it and certify a
+    point that is not optimal (fuzz ``scaled`` 1235004547, level 10: a lock 288 inside its
+    bound, its multiplier 2.3e4, the certified value 3.84e7 where 3.26e7 is feasible)."""
+    tol = SEMANTIC_ACTIVE_TOL * scale
+    off = []
+    for i, side in held.items():
+        bound = locks.lo[i] if side > 0 else locks.hi[i]
+        if abs(locks.rows[i] @ x - bound) > tol:
+            off.append(i)
+    for i in off:
+        del held[i]
+    return bool(off)
 
 
 def _hold_most_violated(locks, movable, held, x, scale) -> bool:

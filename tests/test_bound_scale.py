@@ -83,3 +83,80 @@ def test_scaling_is_exact_and_undone():
     assert np.array_equal(back.upper, tasks[0][0].upper)
     sol = hqp.CascadeQP("quadprog").solve(scaled(tasks, factor))
     assert np.array_equal(unscaled(sol, factor).x, sol.x / factor)
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+def test_a_finite_answer_beyond_the_limit_is_solved_at_scale_too(kernel, monkeypatch):
+    """Bounds of 1e200 (an equality level, then an inequality one, random rows): the answer is
+    finite but its squares are not, and solved as it is it came back O(1) wrong, silently.
+    Judged against the double reference ``lexref`` on the bounds times 2^-700 (exact)."""
+    lexref = pytest.importorskip("lexref")
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    rng = np.random.default_rng(20261225)
+    J1, J2 = rng.standard_normal((2, 4)), rng.standard_normal((3, 4))
+    t1, t2 = 1e200 * rng.standard_normal(2), 1e200 * rng.standard_normal(3)
+    tasks = [[hqp.Equality(J1, t1)], [hqp.Inequality(J2, t2 - 1e199, t2 + 1e199)]]
+    small = 2.0**-700
+    ref = lexref.solve(
+        [(J1, small * t1, small * t1), (J2, small * (t2 - 1e199), small * (t2 + 1e199))]
+    )
+    assert ref.certified
+    want = ref.x / small
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sol = hqp.CascadeQP("quadprog", kernel=kernel).solve(tasks)
+    assert sol.extras["bounds_scaled_by"] == bound_scale(tasks) < 1.0
+    assert np.allclose(sol.x, want, rtol=1e-12, atol=0)
+    # The criterion can fail: solved as it is, the answer is finite and wrong.
+    monkeypatch.setattr(hqp.bound_scale, "BOUND_RESCALE_LIMIT", np.inf)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        raw = hqp.CascadeQP("quadprog", kernel=kernel).solve(tasks)
+    assert np.all(np.isfinite(raw.x)) and not np.allclose(raw.x, want, rtol=1e-3, atol=0)
+
+
+def _random_huge(rng, magnitude):
+    """2–4 levels of equality or interval rows on 3–7 variables, row norms 1e-3…1e3, targets
+    of size ``magnitude``: as tasks, and as (A, lower, upper) per level."""
+    n = int(rng.integers(3, 8))
+    tasks, bounds = [], []
+    for _ in range(int(rng.integers(2, 5))):
+        m = int(rng.integers(1, 4))
+        J = rng.standard_normal((m, n)) * 10.0 ** rng.uniform(-3, 3, size=(m, 1))
+        t = magnitude * rng.standard_normal(m)
+        if rng.random() < 0.5:
+            tasks.append([hqp.Equality(J, t)])
+            bounds.append((J, t, t))
+        else:
+            lo, up = t - 0.1 * np.abs(t), t + 0.1 * np.abs(t)
+            tasks.append([hqp.Inequality(J, lo, up)])
+            bounds.append((J, lo, up))
+    return tasks, bounds
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+def test_bounds_up_to_1e305_never_raise_and_meet_the_reference_at_scale(kernel):
+    """Random hierarchies with bounds of 1e250…1e305: solved as they were, 12 of 360 raised
+    scipy's ``ValueError`` from the numpy path's refinement (its exact residuals overflow),
+    the kernel's hand-over to it included; of these 24, two on the numpy path. Each level is
+    judged exactly at the solver's scale against ``lexref`` on the bounds times that power
+    of two."""
+    lexref = pytest.importorskip("lexref")
+    lexmp = pytest.importorskip("lexmp")
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    rng = np.random.default_rng(305)
+    for magnitude in (1e250, 1e280, 1e300, 1e305):
+        for _ in range(6):
+            tasks, bounds = _random_huge(rng, magnitude)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                sol = hqp.CascadeQP("quadprog", kernel=kernel).solve(tasks)
+            factor = sol.extras["bounds_scaled_by"]
+            small = [(A, factor * lo, factor * up) for A, lo, up in bounds]
+            ref = lexref.solve(small)
+            assert ref.certified
+            want = lexmp.exact_residuals(small, ref.x)
+            got = lexmp.exact_residuals(small, factor * sol.x)
+            assert F.first_wrong_level(got, want) is None, (magnitude, tasks)

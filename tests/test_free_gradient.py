@@ -149,3 +149,24 @@ def test_a_polish_that_trades_lower_levels_back_is_kept_when_lexicographically_b
     monkeypatch.setattr(hqp.refine, "_polished", nowhere_worse)
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 7
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_a_level_met_to_its_rounding_is_not_polished(monkeypatch):
+    """``scaled`` 1238004208 (fresh seed 1238): level 2's rows, of norm 6.7e5 and 5.9e-6, are
+    both met by the optimum, and the levels above leave no freedom past them. Level 2's floor
+    read as large (the heavy row's round-off over the light row's σ), and the step traded the
+    light row's target (5.9e-10 relative, which no level value sees) for the heavy row's
+    rounding; level 3, rows of norm 1.9e6, came out 2.5e-8 below its optimum on every backend.
+    A level whose residuals are all within their rows' rounding is not polished: every backend
+    meets every level."""
+    import hqp.free_gradient
+
+    bounds, tasks, answers, exact = _judged("scaled", 1238004208)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: with every level's residual taken as beyond its rounding (the
+    # rule before), level 3 is missed.
+    monkeypatch.setattr(hqp.free_gradient, "_beyond_rounding", lambda *args: True)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3

@@ -271,3 +271,54 @@ def test_sign_correct_multipliers_of_a_degenerate_vertex():
         assert abs(lam[0]) < mp.mpf(10) ** -40
         residual = g - sum((lam[i] * H[i] for i in range(3)), lexmp._zeros(2))
         assert lexmp._norm(residual) < mp.mpf(10) ** -40
+
+
+def _three_locks_at_the_origin():
+    """Locks ``x₀ ≤ 0``, ``x₁ ≤ 0`` and ``e·x ≤ 1`` (``e = (−0.6, 0.8)``, unit rows) in the
+    plane, and a level ``x = (−0.3, 1)``: ∇f = (0.6, −2) at the origin, the optimum
+    (−0.3, 0) with f = 1 (``e·x = 0.18``: inside)."""
+    mp = pytest.importorskip("mpmath")
+    rows = np.array([[1, 0], [0, 1], [mp.mpf("-0.6"), mp.mpf("0.8")]], dtype=object)
+    rows = np.vectorize(mp.mpf, otypes=[object])(rows)
+    n_inf = mp.mpf("-inf")
+    locks = lexmp._Locks(
+        rows, [n_inf] * 3, [mp.mpf(0), mp.mpf(0), mp.mpf(1)], lexmp._zeros(2), lexmp._eye(2)
+    )
+    level = lexmp._unit_level(np.eye(2), np.array([-0.3, 1.0]), np.array([-0.3, 1.0]))
+    return level, locks
+
+
+def _value(level, x):
+    return sum(
+        level.d2[i] * lexmp._dist(level.rows[i] @ x, level.lo[i], level.hi[i]) ** 2
+        for i in range(len(level.d2))
+    )
+
+
+def test_a_held_lock_the_solve_leaves_inside_its_interval_carries_no_multiplier(monkeypatch):
+    """A guess holding all three locks at their upper bound: two directions impose ``x₀ = 0``
+    and ``x₁ = 0`` and leave ``e·x = 0``, one inside its bound. The sign-correct multipliers
+    of a degenerate vertex (above) would lean on ``e`` (−∇f is in the cone of ``x₁`` and
+    ``e``) and certify the origin, f = 1.09, where (−0.3, 0) is feasible with f = 1. The lock
+    is released, and the level ends at the optimum (fuzz ``scaled`` 1235004547, level 10:
+    the certified value was 3.84e7, 3.26e7 is feasible and every backend had it)."""
+    mp = pytest.importorskip("mpmath")
+    with mp.workdps(lexmp.DIGITS):
+        level, locks = _three_locks_at_the_origin()
+        held, seg = {0: -1, 1: -1, 2: -1}, [-1, 1]
+        x, ok, _ = lexmp._level(level, locks, dict(held), list(seg))
+        assert ok and abs(_value(level, x) - 1) < mp.mpf(10) ** -40
+        assert abs(x[0] - mp.mpf(-0.3)) < mp.mpf(10) ** -40 and abs(x[1]) < mp.mpf(10) ** -40
+        # without the release: the origin is certified
+        monkeypatch.setattr(lexmp, "_release_off_bound", lambda *args: False)
+        x, ok, _ = lexmp._level(level, locks, dict(held), list(seg))
+        assert ok and lexmp._norm(x) < mp.mpf(10) ** -40 and _value(level, x) > 1
+
+
+def test_the_fuzz_case_where_the_reference_certified_a_point_that_is_not_optimal():
+    """``scaled`` 1235004547: every backend meets the corrected reference (level 10 at
+    3.2639e7; the wrong certificate said 3.8413e7, and every backend was counted wrong)."""
+    bounds = _bounds("scaled", 1235004547)
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    _every_backend_meets(F.to_hqp(F.case("scaled", 1235004547)), bounds, exact)
