@@ -29,6 +29,7 @@ import numpy as np
 
 from .exact import exact_interval_residuals
 from .hierarchy import StackedLevel
+from .last_place_box import search_box
 from .last_place_pairs import search_pairs
 from .level_order import improves, level_values
 from .numerics import LAST_PLACE_SWEEPS, ROUNDING_HANDOVER
@@ -37,12 +38,13 @@ from .numerics import LAST_PLACE_SWEEPS, ROUNDING_HANDOVER
 def search_last_places(levels: list[StackedLevel], x: np.ndarray) -> np.ndarray:
     """``x`` or a double next to it that is lexicographically better (module docstring):
     moves of two components (:mod:`hqp.last_place_pairs`) before and after the sweeps of one
-    component, which reach farther."""
+    component, which reach farther, then, on small stacks, of every component at once
+    (:mod:`hqp.last_place_box`)."""
     if x.size == 0 or not np.all(np.isfinite(x)) or not any(_heavy(lv, x).any() for lv in levels):
         return x
     f_start = np.array(level_values(levels, x))
     current = _sweeps(levels, search_pairs(levels, x, f_start), f_start)
-    return search_pairs(levels, current, f_start)
+    return search_box(levels, search_pairs(levels, current, f_start), f_start)
 
 
 def _sweeps(levels: list[StackedLevel], x: np.ndarray, f_start: np.ndarray) -> np.ndarray:

@@ -39,17 +39,17 @@ def search_pairs(levels: list[StackedLevel], x: np.ndarray, f_start: np.ndarray)
     improves on ``x`` and on the start's level values ``f_start`` (module docstring)."""
     scale = float(np.linalg.norm(x))
     for _ in range(PAIR_MOVE_ROUNDS):
-        moved = _one_round(_Moves(levels, x, scale), f_start)
+        moved = _one_round(Moves(levels, x, scale), f_start)
         if moved is x:
             break
         x = moved
     return x
 
 
-def _one_round(moves: _Moves, f_start: np.ndarray) -> np.ndarray:
+def _one_round(moves: Moves, f_start: np.ndarray) -> np.ndarray:
     levels, x, f_x, scale = moves.levels, moves.x, moves.f_x, moves.scale
     found, predicted = moves.improving(f_start)
-    for index in _ranked(predicted, found)[:PAIR_MOVE_CHECKS]:
+    for index in ranked(predicted, np.abs(found[:, 2:]).sum(axis=1))[:PAIR_MOVE_CHECKS]:
         candidate = x + moves.dense(found[index]) * np.spacing(np.abs(x))
         f = level_values(levels, candidate)
         if improves(levels, f, f_x, scale) and improves(levels, f, f_start, scale):
@@ -57,7 +57,7 @@ def _one_round(moves: _Moves, f_start: np.ndarray) -> np.ndarray:
     return x
 
 
-class _Moves:
+class Moves:
     """The moves of two components from ``x`` and their level values predicted from the exact
     residuals at ``x``, over the levels they can change: those whose ``‖w_k‖²`` the largest
     move (``2 · PAIR_MOVE_UNITS`` units of the row's largest column) can change by more than
@@ -85,6 +85,11 @@ class _Moves:
         lo, up = self.lo[rows], self.up[rows]
         w = np.where(np.isfinite(lo), np.minimum(self.below[rows] + shift, 0.0), 0.0)
         return w + np.where(np.isfinite(up), np.maximum(self.above[rows] + shift, 0.0), 0.0)
+
+    def residuals_after(self, shift: np.ndarray) -> np.ndarray:
+        """The changing levels' rows' exact residuals after moves that shift their values by
+        ``shift`` (moves × those rows)."""
+        return self._residuals(shift, self.rows)
 
     def improving(self, f_start: np.ndarray):
         """The moves ``(j, k, m_j, m_k)`` predicted to improve on ``x`` and on ``f_start``,
@@ -120,9 +125,9 @@ class _Moves:
         return units
 
 
-def _ranked(predicted: np.ndarray, moves: np.ndarray) -> np.ndarray:
+def ranked(predicted: np.ndarray, sizes: np.ndarray) -> np.ndarray:
     """The candidates' order: lexicographic with each level's values within the exactness
-    criterion of the best as equal, then the smallest move (``|m_j| + |m_k|``)."""
+    criterion of the best as equal, then the smallest move (``sizes``: its units, summed)."""
     remaining = np.arange(predicted.shape[0])
     for k in range(predicted.shape[1]):
         if remaining.size <= 1:
@@ -130,5 +135,4 @@ def _ranked(predicted: np.ndarray, moves: np.ndarray) -> np.ndarray:
         column = predicted[remaining, k]
         best = column.min()
         remaining = remaining[column <= best + EXACT_ATOL + EXACT_RTOL * best]
-    size = np.abs(moves[remaining, 2:]).sum(axis=1)
-    return remaining[np.argsort(size, kind="stable")]
+    return remaining[np.argsort(sizes[remaining], kind="stable")]

@@ -182,3 +182,11 @@ PAIR_MOVE_ROUNDS = 2
 #: linear and exact but for rounding (and a component crossing a power of 2), so the first
 #: nearly always confirms; a few more for when it does not.
 PAIR_MOVE_CHECKS = 4
+
+#: Largest stack (variables) on which the search of the last places also moves every
+#: component at once (:mod:`hqp.last_place_box`), and the most moves its box may hold: at
+#: 4 variables a box of ±6 units (13⁴ = 28 561 moves; ``scaled`` 1239004310 needs
+#: (5, −3, 6, −5)), at 9 one of ±1 (19 683). Beyond 9 variables a box of ±1 would exceed the
+#: budget and the box adds nothing the pairs do not reach on such stacks in the fuzz classes.
+BOX_MOVE_VARIABLES = 9
+BOX_MOVE_BUDGET = 30_000

@@ -138,6 +138,13 @@ def _one_component_only(monkeypatch):
     import hqp.last_place as LP
 
     monkeypatch.setattr(LP, "search_pairs", lambda levels, x, f_start: x)
+    monkeypatch.setattr(LP, "search_box", lambda levels, x, f_start: x)
+
+
+def _no_box(monkeypatch):
+    import hqp.last_place as LP
+
+    monkeypatch.setattr(LP, "search_box", lambda levels, x, f_start: x)
 
 
 @pytest.mark.filterwarnings("ignore")
@@ -218,11 +225,11 @@ def test_two_heavy_rows_off_by_two_components_are_put_back_by_a_move_of_two(monk
 def test_the_moves_of_two_are_predicted_as_evaluated():
     """The search's linear prediction of every move's level value is the exact evaluation at
     the moved double (to rounding), for moves that cross no power of 2."""
-    from hqp.last_place_pairs import _Moves
+    from hqp.last_place_pairs import Moves
 
     level, a, b, x_exact = _two_heavy_rows()
     x = x_exact + np.array([3, -2, 1, 0, 0]) * np.spacing(np.abs(x_exact))
-    moves = _Moves([level], x, float(np.linalg.norm(x)))
+    moves = Moves([level], x, float(np.linalg.norm(x)))
     found, predicted = moves.improving(np.array([np.inf]))
     assert found.shape[0] > 10
     for move, f in zip(found, predicted, strict=True):
@@ -290,3 +297,40 @@ def test_two_readings_are_compared_with_ties_within_the_rounding_band_only(monke
     monkeypatch.setattr(R, "_reading_compare", R._lex_compare)
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3
+
+
+# (seed, variables): the rounded 50-digit optimum misses level 0 by 160× and 785× the
+# criterion, and so did every solver with moves of one and two components.
+BOX_CASES = [(1239004310, 4), (1234004146, 4)]
+
+
+@pytest.mark.filterwarnings("ignore")
+@pytest.mark.parametrize("seed, n", BOX_CASES)
+def test_a_level_only_a_move_of_every_component_meets_is_met_on_small_stacks(seed, n, monkeypatch):
+    """``scaled`` 1239004310 and 1234004146 (4 variables, ‖ẏ‖ ~ 1e7, level 0's rows up to
+    ~1e6, its optimum 0): the doubles that meet level 0 are moves of all four components
+    (1239004310: (5, −3, 6, −5) units, found by exhaustive search), which the moves of one and
+    two do not reach. The box of :mod:`hqp.last_place_box` (±6 units at 4 variables) does, on
+    every backend and the kernel."""
+    from hqp.last_place_box import box_units
+
+    lexmp, bounds, tasks, answers, exact = solved_scaled(seed, kernel=True)
+    assert exact.x.size == n and box_units(n) == 6
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, exact.x), exact.residuals) == 0
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: without the box, level 0 is missed.
+    _no_box(monkeypatch)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 0
+
+
+def test_the_box_holds_at_most_its_budget_and_no_more_units_than_the_pairs():
+    from hqp.last_place_box import box_units
+    from hqp.numerics import BOX_MOVE_BUDGET, BOX_MOVE_VARIABLES, PAIR_MOVE_UNITS
+
+    for n in range(1, BOX_MOVE_VARIABLES + 1):
+        k = box_units(n)
+        assert 1 <= k <= PAIR_MOVE_UNITS and (2 * k + 1) ** n <= BOX_MOVE_BUDGET, n
+        assert k == PAIR_MOVE_UNITS or (2 * k + 3) ** n > BOX_MOVE_BUDGET, n  # the largest
+    assert box_units(BOX_MOVE_VARIABLES + 1) == 0 and box_units(0) == 0
