@@ -72,3 +72,15 @@ def test_the_stop_reason_is_kept_in_the_summary_and_the_written_trajectory(tmp_p
     assert summary["stopped"] == traj.stopped and not summary["passed"] and summary["judged"]
     write_trajectory(traj, tmp_path / "trajectory.csv")
     assert read_trajectory(tmp_path).stopped == traj.stopped
+
+
+def test_the_benchmark_row_of_a_stopped_run_fails_and_says_why():
+    from hqp.bench import metrics
+    from hqp.bench.render import _passed_cell
+
+    scenario = spec.load("q1")
+    traj = Simulation(scenario, _Runaway(np.inf)).run(duration=0.5)
+    row = metrics.run_metrics(traj, scenario)
+    assert row["stopped"] == traj.stopped and row["success"] is False
+    cell = _passed_cell({"passed": 0, "judged": 1, "errors": 0, "stopped": 1})
+    assert cell == "0/1 judged (1 stopped)"
