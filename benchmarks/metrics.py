@@ -151,7 +151,7 @@ def run_metrics(traj, scenario) -> dict:
     with warnings.catch_warnings():  # an all-NaN selection yields NaN, which fails the criterion
         warnings.simplefilter("ignore", RuntimeWarning)
         results = [c.evaluate(traj) for c in scenario.criteria]
-    row["success"] = succeeded(traj, results)
+    row["success"] = bool(results) and succeeded(traj, results)
     row["stopped"] = traj.stopped
     row["criteria_passed"] = f"{sum(r['passed'] for r in results)}/{len(results)}"
     for r in results:

@@ -5,9 +5,9 @@ The lexicographic optimum is positively homogeneous in the bounds: scaling every
 slacks by ``α`` (each level is a least squares ``min ‖dist(J ẏ, [αl, αu])‖``, the damping and
 minimum-norm terms are quadratic in ``ẏ`` too), and every decision of the solver is relative
 to the rows and to ``‖ẏ‖`` (docs/numerics.md §1). With ``α`` a power of two the scaling is
-exact. So when a hierarchy's answer is not finite or beyond :data:`BOUND_RESCALE_LIMIT`, and
-its largest finite bound exceeds
-:data:`BOUND_RESCALE_LIMIT`, it is solved again with its bounds brought into ``[0.5, 1)`` and
+exact. So when a hierarchy's largest finite bound exceeds :data:`BOUND_RESCALE_LIMIT` (read
+before the numpy path solves, and on the kernel's answer when it is not finite or beyond
+the limit), it is solved again with its bounds brought into ``[0.5, 1)`` and
 the answer scaled back (:meth:`hqp.CascadeQP.solve`): its optimum may be
 representable (‖ẏ‖ ~ 1e280 on the runaway mission q10-large with ``cascade-exact``, rows of
 norm 1) while the squares the solve forms are not (``inf`` components came back, silently).
@@ -32,25 +32,29 @@ def bound_scale(levels: Sequence[Sequence]) -> float:
     """The power of two that brings the largest finite bound into ``[0.5, 1)``, or 1.0 when
     it is within :data:`BOUND_RESCALE_LIMIT` (or the levels are not tasks: validation then
     says what is wrong)."""
-    largest = 0.0
+    sides = []
     for level in levels:
         for task in level if isinstance(level, (list, tuple)) else ():
             if not isinstance(task, (Equality, Inequality)):
                 return 1.0
-            for side in (task.lower, task.upper):
-                finite = np.abs(side[np.isfinite(side)])
-                largest = max(largest, float(finite.max())) if finite.size else largest
-    return _power_of_two_below(largest)
+            sides += [task.lower, task.upper]
+    return _power_of_two_below(_largest_finite(sides))
 
 
 def stacked_bound_scale(stacked: Sequence) -> float:
-    """:func:`bound_scale` of levels already stacked (:class:`hqp.hierarchy.StackedLevel`): one
-    pass over every bound at once, so that the numpy path can read it before it solves (its
-    refinement's exact residuals of such an answer overflow; scipy then refused them)."""
-    sides = [level.lower for level in stacked] + [level.upper for level in stacked]
+    """:func:`bound_scale` of levels already stacked (:class:`hqp.hierarchy.StackedLevel`), so
+    that the numpy path can read it before it solves (its refinement's exact residuals of such
+    an answer overflow; scipy then refused them)."""
+    return _power_of_two_below(
+        _largest_finite([side for lv in stacked for side in (lv.lower, lv.upper)])
+    )
+
+
+def _largest_finite(sides: list[np.ndarray]) -> float:
+    """The largest finite ``|bound|`` of ``sides`` (0 if none), in one pass over them all."""
     bounds = np.abs(np.concatenate(sides)) if sides else np.zeros(0)
     finite = bounds[bounds < np.inf]
-    return _power_of_two_below(float(finite.max()) if finite.size else 0.0)
+    return float(finite.max()) if finite.size else 0.0
 
 
 def _power_of_two_below(largest: float) -> float:

@@ -66,9 +66,7 @@ def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, stru
             if at_floor or needed:
                 hi, lo = double_double_residuals(J, y, target)
                 at_floor = at_floor and _beyond_rounding(J, y, target, hi + lo)
-                if not (at_floor or needed):
-                    C = np.vstack([C, J])
-                    continue
+            if at_floor or needed:  # (hi, lo computed above: this test implies that one)
                 step = Z @ _gauss_newton(J, hi, lo, C, Z, sv[:rank], Vt[:rank])
                 if at_floor and not np.linalg.norm(step) <= POLISH_STEP_FLOORS * floor:
                     return x  # not a correction at the floor: the structure is not the answer's

@@ -17,8 +17,6 @@ first ``PAIR_MOVE_CHECKS`` confirmed with exact level values).
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
 from .hierarchy import StackedLevel
@@ -45,7 +43,8 @@ def search_box(levels: list[StackedLevel], x: np.ndarray, f_start: np.ndarray) -
     moves = Moves(levels, x, scale)
     if moves.changing.size == 0:
         return x
-    units = np.array(list(itertools.product(range(-k, k + 1), repeat=x.size)), dtype=float)
+    # every move of the box, the last component fastest (as itertools.product)
+    units = np.indices((2 * k + 1,) * x.size).reshape(x.size, -1).T.astype(float) - k
     w = moves.residuals_after(units @ moves.per_unit[moves.rows].T)
     f = np.tile(moves.f_x, (units.shape[0], 1))
     f[:, moves.changing] = (w * w) @ moves.indicator

@@ -58,8 +58,9 @@ def _one_round(moves: Moves, f_start: np.ndarray) -> np.ndarray:
 
 
 class Moves:
-    """The moves of two components from ``x`` and their level values predicted from the exact
-    residuals at ``x``, over the levels they can change: those whose ``‖w_k‖²`` the largest
+    """The moves of two components from ``x`` (and, for :mod:`hqp.last_place_box`, of every
+    component) and their level values predicted from the exact residuals at ``x``, over the
+    levels they can change: those whose ``‖w_k‖²`` the largest
     move (``2 · PAIR_MOVE_UNITS`` units of the row's largest column) can change by more than
     a tie (:func:`hqp.level_order.tie`), the others staying at their value at ``x``."""
 

@@ -109,4 +109,4 @@ def judged(traj, duration: float, dt: float) -> bool:
 def succeeded(traj, results: list[dict]) -> bool:
     """A run's verdict from its criteria ``results``: every one passed, and the simulator did
     not stop the run (a stopped run fails whatever its criteria read on the steps it had)."""
-    return bool(results) and all(r["passed"] for r in results) and not traj.stopped
+    return all(r["passed"] for r in results) and not traj.stopped

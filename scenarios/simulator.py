@@ -87,8 +87,10 @@ class Simulation:
         stopped = ""
         for i in range(n_steps):
             t = i * sc.dt
+            logged = i  # rows kept if the step stops here (its own once it is logged)
             try:
                 result, applied = self._step(t, pose, q, log, i)
+                logged = i + 1
                 if keep_steps:
                     steps.append(result)
                 _require_finite("the command ẏ", applied)
@@ -97,7 +99,7 @@ class Simulation:
                 _require_finite("the integrated joints q", q)
             except NonFiniteError as err:
                 stopped = f"stopped at t = {t:.3f} s: {err}"
-                log.truncate(i + int(log.recorded(i)))
+                log.truncate(logged)
                 break
             self.mission.update(t + sc.dt, result.values)
             if progress is not None:
@@ -203,16 +205,10 @@ class _Log:
 
     def __init__(self, n: int, columns: list[schema.Column]):
         self.columns = {col.name: np.full(n, np.nan) for col in columns}
-        self._rows = 0
 
     def record(self, i: int, row: dict[str, float]) -> None:
         for key, value in row.items():
             self.columns[key][i] = value
-        self._rows = i + 1
-
-    def recorded(self, i: int) -> bool:
-        """Whether row ``i`` was recorded."""
-        return self._rows > i
 
     def truncate(self, n: int) -> None:
         self.columns = {k: v[:n] for k, v in self.columns.items()}
