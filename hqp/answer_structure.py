@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .active_set import row_norms
 from .exact import exact_interval_residuals
 from .hierarchy import StackedLevel
+from .lsi import row_norms
 from .numerics import CascadeNumerics
 from .tasks import interval_residual
 

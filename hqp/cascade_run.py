@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .active_set import LsiProblem, graded_lstsq, row_norms
 from .hierarchy import StackedLevel
 from .level_qp import solve_level_qp
+from .lsi import LsiProblem, graded_lstsq, row_norms
 from .min_change import minimum_change
 from .numerics import numerical_rank
 from .tasks import interval_residual

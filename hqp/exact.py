@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 
+from .numerics import RESIDUAL_ROUNDINGS
+
 _SPLIT = 134217729.0  # 2**27 + 1: Dekker's splitting of a double into two 26-bit halves
 #: Entries beyond this overflow Dekker's splitting; such rows keep the plain residual.
 _SPLIT_LIMIT = 1e150
@@ -37,6 +39,13 @@ def exact_interval_residuals(
         above = exact_residuals(A, x, np.where(finite_up, upper, 0.0))
     w = np.where(finite_lo & (below < 0), below, 0.0)
     return np.where(finite_up & (above > 0), above, w)
+
+
+def within_rounding(A: np.ndarray, x: np.ndarray, target: np.ndarray, r: np.ndarray):
+    """Per row, is its residual ``r`` within :data:`~hqp.numerics.RESIDUAL_ROUNDINGS` of the
+    row's own rounding ``eps · (|a|·|ẏ| + |t|)`` (the rounding of ``ẏ``, not a residual)?"""
+    rounding = np.finfo(float).eps * (np.abs(A) @ np.abs(x) + np.abs(target))
+    return np.abs(r) <= RESIDUAL_ROUNDINGS * rounding
 
 
 def double_double_residuals(A: np.ndarray, x: np.ndarray, b: np.ndarray):

@@ -29,11 +29,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import _SPLIT_LIMIT, accurate_transpose_products, double_double_residuals
+from .exact import (
+    _SPLIT_LIMIT,
+    accurate_transpose_products,
+    double_double_residuals,
+    within_rounding,
+)
 from .hierarchy import StackedLevel
 from .numerics import (
     MULTIPLIER_REFINEMENTS,
-    POLISH_RESIDUAL_ROUNDINGS,
     POLISH_STEP_FLOORS,
     CascadeNumerics,
     numerical_rank,
@@ -77,14 +81,13 @@ def polish(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics, stru
 
 
 def _beyond_rounding(J: np.ndarray, y: np.ndarray, target: np.ndarray, r: np.ndarray) -> bool:
-    """Does some row's residual ``r`` exceed :data:`POLISH_RESIDUAL_ROUNDINGS` of its own
-    rounding, ``eps · (|a|·|ẏ| + |t|)``? A level whose rows are all met to that is at the
-    rounding of ``ẏ``: its floor is the round-off's, and a step on it trades a light row's
-    exactness for a heavy row's rounding (fuzz ``scaled`` 1238004208: level 2's rows of norm
-    6.7e5 and 5.9e-6, both met by the optimum; the step left the light one 5.9e-10 relative
-    off, which no level value sees, and level 3, rows of norm 1.9e6, 2.5e-8 below its optimum)."""
-    rounding = np.finfo(float).eps * (np.abs(J) @ np.abs(y) + np.abs(target))
-    return bool(np.any(np.abs(r) > POLISH_RESIDUAL_ROUNDINGS * rounding))
+    """Is some row's residual ``r`` beyond its own rounding (:func:`hqp.exact.within_rounding`)?
+    A level whose rows are all met to that is at the rounding of ``ẏ``: its floor is the
+    round-off's, and a step on it trades a light row's exactness for a heavy row's rounding
+    (fuzz ``scaled`` 1238004208: level 2's rows of norm 6.7e5 and 5.9e-6, both met by the
+    optimum; the step left the light one 5.9e-10 relative off, which no level value sees, and
+    level 3, rows of norm 1.9e6, 2.5e-8 below its optimum)."""
+    return not bool(within_rounding(J, y, target, r).all())
 
 
 def _unit(A: np.ndarray) -> np.ndarray:

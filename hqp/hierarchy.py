@@ -12,8 +12,8 @@ from functools import cached_property
 
 import numpy as np
 
-from .active_set import row_norms
 from .errors import ConfigurationError, ShapeError
+from .lsi import row_norms
 from .tasks import Equality, Task, interval_residual
 
 Level = Sequence[Task]

@@ -12,7 +12,11 @@ within that finer rounding.
 
 So, where some row's rounding exceeds ``ROUNDING_HANDOVER`` (the rows where the rounding of
 ``ẏ`` is visible to the criterion: the kernel hands these to the numpy path too), each row of
-such a level left off its target is tried for each component, finest first, and a candidate is
+such a level left off its target by no more than its own rounding
+(:data:`~hqp.numerics.RESIDUAL_ROUNDINGS`) is tried for each component, finest first — a row
+of an unmet level is not at the rounding of ``ẏ``: cancelling one at 2.1e12 moved ``ẏ₅`` 4.5e8
+units, levels 0–4 lost within their ties and level 5 came out 4.7e-8 relative *below* its
+optimum (fuzz ``scaled`` 1242004183 on every solver) — and a candidate is
 kept when some level is better and none worse, beyond the refinement's ties
 (:func:`hqp.level_order.better_nowhere_worse`, exact residuals), than both the current point and
 the refined one (the start, which bounds the drift a tie lets a level make), or better at a
@@ -27,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import exact_interval_residuals
+from .exact import exact_interval_residuals, within_rounding
 from .hierarchy import StackedLevel
 from .last_place_box import search_box
 from .last_place_pairs import search_pairs
@@ -56,6 +60,8 @@ def _sweeps(levels: list[StackedLevel], x: np.ndarray, f_start: np.ndarray) -> n
         for level in levels:
             for i in map(int, np.flatnonzero(_heavy(level, current))):
                 w = _residual(level, i, current)
+                if not _at_rounding(level, i, current, w):
+                    continue
                 for j in np.argsort(np.abs(current), kind="stable"):
                     if w == 0.0 or level.J[i, j] == 0.0:
                         continue
@@ -85,3 +91,11 @@ def _residual(level: StackedLevel, i: int, x: np.ndarray) -> float:
     """Row ``i``'s exact residual outside its interval (0 inside)."""
     row = slice(i, i + 1)
     return float(exact_interval_residuals(level.J[row], x, level.lower[row], level.upper[row])[0])
+
+
+def _at_rounding(level: StackedLevel, i: int, x: np.ndarray, w: float) -> bool:
+    """Is row ``i``'s residual ``w`` the rounding of ``ẏ`` (:func:`hqp.exact.within_rounding`,
+    against the bound it is outside of)?"""
+    bound = level.lower[i] if w < 0 else level.upper[i]
+    row = slice(i, i + 1)
+    return bool(within_rounding(level.J[row], x, np.array([bound]), np.array([w]))[0])

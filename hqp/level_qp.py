@@ -1,7 +1,7 @@
 """One level QP of the cascade, posed in the level's own well-conditioned basis, solved exactly.
 
 The cascade (docs/cascade.md, docs/numerics.md) hands each level that its closed form cannot
-settle to :func:`solve_level_qp` as an :class:`~hqp.active_set.LsiProblem`
+settle to :func:`solve_level_qp` as an :class:`~hqp.lsi.LsiProblem`
 
     min ½‖E v − f‖²   s.t.   lo ≤ M v ≤ up,      v = (z, s),
 
@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import active_set
-from .active_set import LsiProblem
 from .backends import (
     NONDETERMINISTIC_BACKENDS,
     PREFERRED_BACKENDS,
@@ -34,6 +33,7 @@ from .backends import (
     solve_dense_qp,
 )
 from .errors import BackendError
+from .lsi import LsiProblem
 from .numerics import CascadeNumerics
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import active_set
-from .active_set import LsiProblem, row_norms
+from .lsi import LsiProblem, row_norms
 from .numerics import CascadeNumerics
 
 

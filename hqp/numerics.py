@@ -157,12 +157,16 @@ MULTIPLIER_REFINEMENTS = 3
 #: is an estimate (normwise, ``σ_min`` of the level's rows in its free space).
 POLISH_STEP_FLOORS = 1e3
 
-#: Units of a row's own rounding (``eps · (|a|·|ẏ| + |t|)``) that some residual of a level
-#: must exceed for the polish of large residuals (:mod:`hqp.free_gradient`) to act on it: a
-#: level met to its rounding has no large residual, only round-off, and polishing that moved
-#: a light row off its target (``scaled`` 1238004208). Four, as ``SIGN_ROUNDINGS``: the
-#: rounding of the row's value, of its target and of their difference, with room.
-POLISH_RESIDUAL_ROUNDINGS = 4.0
+#: Units of a row's own rounding (``eps · (|a|·|ẏ| + |t|)``) within which its residual is the
+#: rounding of ``ẏ``, not a residual (:func:`hqp.exact.within_rounding`). The polish of large
+#: residuals (:mod:`hqp.free_gradient`) acts only on a level with some row beyond it: one met
+#: to its rounding has only round-off, and polishing it moved a light row off its target
+#: (``scaled`` 1238004208). The search of the last places (:mod:`hqp.last_place`) cancels only
+#: rows within it: cancelling a row of an unmet level (2.1e12) moved ``ẏ₅`` 4.5e8 units, and
+#: level 5 came out 4.7e-8 relative below its optimum (``scaled`` 1242004183). Four, as
+#: ``SIGN_ROUNDINGS``: the rounding of the row's value, of its target and of their difference,
+#: with room.
+RESIDUAL_ROUNDINGS = 4.0
 
 #: Sweeps of the search among the doubles next to the refined answer (:mod:`hqp.last_place`)
 #: over the heavy rows left off their targets. On the seven cases of fresh seed 1226 it

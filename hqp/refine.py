@@ -25,7 +25,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .active_set import graded_lstsq, row_norms
 from .answer_structure import AnswerStructure
 from .exact import exact_interval_residuals, exact_residuals
 from .free_gradient import polish
@@ -36,6 +35,7 @@ from .level_order import (
     lex_order,
     rounding_band,
 )
+from .lsi import graded_lstsq, row_norms
 from .numerics import (
     INWARD_ROUNDINGS,
     MAX_ADDED_HOLDS,

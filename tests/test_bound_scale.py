@@ -60,12 +60,15 @@ def test_bounds_of_1e280_are_solved_to_the_optimum_at_a_power_of_two_scale(kerne
     assert exact.certified
     got = lexmp.exact_residuals(small, factor * sol.x)
     assert F.first_wrong_level(got, exact.residuals) is None
-    # The criterion can fail: solved as it is, components come back infinite.
+    # The criterion can fail: solved as it is, components come back infinite (before the
+    # working-set refinement of hqp.lsi) or level 3 at 0.014 for an optimum of 2e-101 (since).
     monkeypatch.setattr(hqp.bound_scale, "BOUND_RESCALE_LIMIT", np.inf)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         raw = hqp.CascadeQP("quadprog").solve(tasks)
-    assert not np.all(np.isfinite(raw.x))
+    if np.all(np.isfinite(raw.x)):
+        at_scale = lexmp.exact_residuals(small, factor * raw.x)
+        assert F.first_wrong_level(at_scale, exact.residuals) is not None
 
 
 def test_ordinary_bounds_are_solved_as_they_are():

@@ -334,3 +334,47 @@ def test_the_box_holds_at_most_its_budget_and_no_more_units_than_the_pairs():
         assert 1 <= k <= PAIR_MOVE_UNITS and (2 * k + 1) ** n <= BOX_MOVE_BUDGET, n
         assert k == PAIR_MOVE_UNITS or (2 * k + 3) ** n > BOX_MOVE_BUDGET, n  # the largest
     assert box_units(BOX_MOVE_VARIABLES + 1) == 0 and box_units(0) == 0
+
+
+def _unmet_heavy_level():
+    """Level 0 fixes ẏ₂ = 1 by a row of norm 1e-8; level 1's two rows of norm 1e6 conflict
+    (optimum 2, at ẏ = (1e4, 1), exactly representable)."""
+    tasks = [
+        [hqp.Equality(np.array([[0.0, 1e-8]]), np.array([1e-8]))],
+        [hqp.Equality(np.array([[1e6, 1e3], [1e6, 0.0]]), np.array([1e10 + 1001.0, 1e10 - 1.0]))],
+    ]
+    return tasks, [stack(level, 2) for level in tasks], np.array([1.0e4, 1.0])
+
+
+def test_a_row_off_its_target_beyond_its_rounding_is_not_cancelled(monkeypatch):
+    """Cancelling a heavy row of a level its optimum does not meet (off by 1, its rounding
+    2.2e-6) takes ẏ₂ 1e-3 away (4.5e12 units): level 0 loses 1e-22, within its tie, and level
+    1 drops to 1, *below* its optimum 2. The search leaves such rows alone (fuzz ``scaled``
+    1242004183)."""
+    import hqp.last_place as LP
+
+    tasks, levels, x_opt = _unmet_heavy_level()
+    assert np.array_equal(search_last_places(levels, x_opt), x_opt)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert exact_residuals(levels[1].J, x, levels[1].lower) @ exact_residuals(
+        levels[1].J, x, levels[1].lower
+    ) == pytest.approx(2.0, rel=1e-12)
+    # The criterion can fail: trying every heavy row, level 1 goes below its optimum.
+    monkeypatch.setattr(LP, "_at_rounding", lambda level, i, x, w: True)
+    moved = search_last_places(levels, x_opt)
+    w = exact_residuals(levels[1].J, moved, levels[1].lower)
+    assert w @ w < 1.5
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_levels_at_zero_are_not_traded_for_a_lower_level_below_its_optimum(monkeypatch):
+    """Fuzz ``scaled`` 1242004183: levels 0–4 at 0, level 5 at 2.1e12; cancelling a row of level
+    5 put it 4.7e-8 relative below its optimum on every backend and the kernel."""
+    import hqp.last_place as LP
+
+    lexmp, bounds, tasks, answers, exact = solved_scaled(1242004183, kernel=True)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    monkeypatch.setattr(LP, "_at_rounding", lambda level, i, x, w: True)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 5

@@ -35,6 +35,8 @@ def without_the_rules_of_seed_1226(monkeypatch) -> None:
 
     monkeypatch.setattr(hqp.cascade, "search_last_places", lambda levels, x: x)
     monkeypatch.setattr(hqp.level_order, "TIE_FRACTION", 0.0)
+    # and the refinement of working-set minimisers (fresh seed 1242), which reaches some too
+    monkeypatch.setattr(hqp.active_set, "refined_minimiser", lambda p, W, beta, t, num: t)
 
 
 def both_sides_rule(p, v, tol):
@@ -204,7 +206,9 @@ def test_rows_whose_multiplier_is_zero_to_round_off_are_tried_for_release(seed, 
     lexmp, bounds, tasks, answers, exact = solved_scaled(seed)
     for b, x in answers.items():
         assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
-    # The criterion can fail: trying the wrong-signed rows only, a level is missed.
+    # The criterion can fail: trying the wrong-signed rows only, a level is missed (without
+    # the refined working-set minimiser too, which reaches 5000144's row as well).
+    monkeypatch.setattr(AS, "refined_minimiser", lambda p, W, beta, t, num: t)
     signed_only = AS._wrong_sign_rows
     monkeypatch.setattr(
         AS,
