@@ -101,11 +101,11 @@ def polish(p: LsiProblem, v: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
         at_lo, at_up = active_rows(p, v, tol)
         W = np.flatnonzero(at_lo | at_up)
         beta = np.where(at_lo, p.lo, p.up)[W]
-        cand = refined_minimiser(p, W, beta, minimiser_on(p, W, beta, v, num), num)
+        cand, ok = _certified_minimiser(p, W, beta, v, num)
+        if ok:
+            return cand, True
         if not p.feasible(cand, num.feasibility_tol):
             continue
-        if certify(p, cand, num, num.active_tol):
-            return cand, True
         if p.objective(cand) < best_value:
             best, best_value = cand, p.objective(cand)
     if raw_ok and certify(p, v, num, num.active_tol):
@@ -150,17 +150,30 @@ def solve(p: LsiProblem, v0: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
     return _finished(p, v, side, num)
 
 
+def _certified_minimiser(p: LsiProblem, W, beta, v, num) -> tuple[np.ndarray, bool]:
+    """The minimiser on ``{M_W u = beta}`` and whether it is feasible and certified: the plain
+    one where it is, else the refined one (:func:`~hqp.lsi.refined_minimiser`, which costs
+    two exactly rounded residuals: only where the plain one fails)."""
+    plain = minimiser_on(p, W, beta, v, num)
+    if p.feasible(plain, num.feasibility_tol) and certify(p, plain, num, num.active_tol):
+        return plain, True
+    exact = refined_minimiser(p, W, beta, plain, num)
+    return exact, p.feasible(exact, num.feasibility_tol) and certify(p, exact, num, num.active_tol)
+
+
 def _finished(p: LsiProblem, v, side, num) -> tuple[np.ndarray, bool]:
-    """The active set's last point ``v``, or its working set's minimiser refined
-    (:func:`~hqp.lsi.refined_minimiser`) where that is feasible, no worse beyond round-off
-    and certified; and whether the point returned is certified."""
+    """The active set's last point ``v`` where it is certified, else its working set's
+    minimiser refined (:func:`~hqp.lsi.refined_minimiser`) where that is no worse beyond
+    round-off and certified; and whether the point returned is certified."""
+    if certify(p, v, num, num.active_tol):
+        return v, True
     W = np.array(sorted(side), dtype=int)
     beta = np.array([side[i] for i in W])
     exact = refined_minimiser(p, W, beta, minimiser_on(p, W, beta, v, num), num)
     if p.feasible(exact, num.feasibility_tol) and no_gain(p, exact, v, num):
         if certify(p, exact, num, num.active_tol):
             return exact, True
-    return v, certify(p, v, num, num.active_tol)
+    return v, False
 
 
 def no_gain(p: LsiProblem, v, target, num) -> bool:

@@ -81,14 +81,22 @@ def test_the_refined_working_set_minimiser_is_the_50_digit_one_rounded():
     assert not active_set.certify(p, plain, NUM, NUM.active_tol)
 
 
+# (seed, a backend that misses a level without the refinement, that level): 1234003790's
+# level 0 holds a row of norm 100 at its bound where the optimum leaves it 8.5e-11 outside.
+CASES = [(SEED, "quadprog", 1), (1234003790, "osqp", 2)]
+
+
 @pytest.mark.filterwarnings("ignore")
-def test_a_level_whose_slacks_are_far_from_the_origin_is_exact_on_every_backend(monkeypatch):
+@pytest.mark.parametrize("seed, backend, level", CASES)
+def test_a_level_whose_rows_are_far_from_the_origin_is_exact_on_every_backend(
+    seed, backend, level, monkeypatch
+):
     from test_narrow_intervals import solved_scaled
 
-    lexmp, bounds, tasks, answers, exact = solved_scaled(SEED, kernel=True)
+    lexmp, bounds, tasks, answers, exact = solved_scaled(seed, kernel=True)
     for b, x in answers.items():
         assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
-    # The criterion can fail: without the refinement every lower level is missed.
+    # The criterion can fail: without the refinement a level is missed.
     monkeypatch.setattr(hqp.active_set, "refined_minimiser", lambda p, W, beta, t, num: t)
-    x = hqp.CascadeQP("quadprog").solve(tasks).x
-    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 1
+    x = hqp.CascadeQP(backend).solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == level
