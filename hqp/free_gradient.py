@@ -39,6 +39,7 @@ from .hierarchy import StackedLevel
 from .numerics import (
     MULTIPLIER_REFINEMENTS,
     POLISH_STEP_FLOORS,
+    RESIDUAL_ROUNDINGS,
     CascadeNumerics,
     numerical_rank,
 )
@@ -115,4 +116,16 @@ def _gauss_newton(J, hi, lo, C, Z, sv, Vt) -> np.ndarray:
         for _ in range(MULTIPLIER_REFINEMENTS):
             lam = lam + np.linalg.lstsq(C.T, free, rcond=None)[0]
             free = accurate_transpose_products([(J, hi), (C, -lam)], small)
-    return -(Vt.T @ ((Vt @ (Z.T @ free)) / sv**2))
+    g = Vt @ (Z.T @ free)
+    return -(Vt.T @ (np.where(_readable(g), g, 0.0) / sv**2))
+
+
+def _readable(g: np.ndarray) -> np.ndarray:
+    """Which components of the free gradient along the singular directions of ``JZ`` are
+    beyond the rounding of that projection (``eps · ‖g‖``, :data:`RESIDUAL_ROUNDINGS` units)?
+    The others are round-off, and divided by ``σ²`` a step of round-off along the weakest
+    direction: a row of norm 3.6e5 left at its rounding puts ``eps`` of its gradient into the
+    direction (σ = 1e-7 next to 1.6e5) only rows of norm 3e-6 see; the step, 7e-8 long, raised
+    level 5 by 7e-23 — within every tie — and took level 6 2.1e-8 relative *below* its
+    optimum (fuzz ``scaled`` 1243004331 on osqp, quadprog and the kernel)."""
+    return np.abs(g) > RESIDUAL_ROUNDINGS * np.finfo(float).eps * np.linalg.norm(g)

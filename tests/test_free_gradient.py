@@ -166,7 +166,57 @@ def test_a_level_met_to_its_rounding_is_not_polished(monkeypatch):
     for b, x in answers.items():
         assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
     # The criterion can fail: with every level's residual taken as beyond its rounding (the
-    # rule before), level 3 is missed.
+    # rule before), level 3 is missed (with every component of the free gradient read too,
+    # which keeps the step from this case's light direction as well: seed 1243's rule).
     monkeypatch.setattr(hqp.free_gradient, "_beyond_rounding", lambda *args: True)
+    monkeypatch.setattr(hqp.free_gradient, "_readable", lambda g: np.ones(g.shape, dtype=bool))
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3
+
+
+def _exact_gauss_newton(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``−(JᵀJ)⁻¹ Jᵀ r`` in 50 digits."""
+    import mpmath
+
+    with mpmath.workdps(50):
+        A, b = mpmath.matrix(J.tolist()), mpmath.matrix(r.tolist())
+        u = -mpmath.lu_solve(A.T * A, A.T * b)
+        return np.array([float(v) for v in u])
+
+
+def test_a_heavy_rows_rounding_makes_no_step_along_a_direction_only_light_rows_see(
+    monkeypatch,
+):
+    """A row of norm 4e5 left 4e-11 off (its rounding), two rows of norm 3e-6 met: the exact
+    Gauss–Newton step is 1e-16 long. The free gradient's component along the light singular
+    direction (σ ~ 3e-6) is read only to ``eps · ‖g‖``; divided by σ² that round-off was a step
+    5e-11 long. Read components only: the step is right to its own size."""
+    import hqp.free_gradient as FG
+
+    J = np.array([[3.6e5, 1.7e5], [1e-6, -2e-6], [3e-6, 1e-6]])
+    r = np.array([4e-11, 0.0, 0.0])
+    _, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    step = FG._gauss_newton(J, r, np.zeros(3), np.zeros((0, 2)), np.eye(2), sv, Vt)
+    exact = _exact_gauss_newton(J, r)
+    assert np.linalg.norm(step - exact) <= np.linalg.norm(exact)
+    # The criterion can fail: reading every component, the step is round-off 1e5 times its size.
+    monkeypatch.setattr(FG, "_readable", lambda g: np.ones(g.shape, dtype=bool))
+    step = FG._gauss_newton(J, r, np.zeros(3), np.zeros((0, 2)), np.eye(2), sv, Vt)
+    assert np.linalg.norm(step - exact) > 100 * np.linalg.norm(exact)
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_a_level_fixed_by_light_rows_is_not_polished_by_round_off(monkeypatch):
+    """``scaled`` 1243004331 (fresh seed 1243): level 5's last free direction is seen only by
+    rows of norm 3e-6 and 9e-6 beside one of 3.6e5; the polish stepped 7e-8 along it on the
+    heavy row's rounding, level 5 rose by 7e-23 (a tie) and level 6 came out 2.1e-8 relative
+    below its optimum on osqp, quadprog and the kernel. Every backend meets every level."""
+    import hqp.free_gradient as FG
+
+    bounds, tasks, answers, exact = _judged("scaled", 1243004331)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: reading every component of the free gradient, level 6 is missed.
+    monkeypatch.setattr(FG, "_readable", lambda g: np.ones(g.shape, dtype=bool))
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 6
