@@ -34,6 +34,7 @@ from ._linalg import (
     back_substitution,
     dropped_directions,
     forward_substitution_transposed,
+    heaviest_first,
     kept_pivot_ratio,
     pivoted_qr,
 )
@@ -164,10 +165,12 @@ def _factor(J, rows, Z, mu, tols, k_lev, views):  # pragma: no cover - compiled
     if mode == LEAST_SQUARES:
         extra = kq if mu > 0.0 else 0
         Lm = np.zeros((m + extra, kq))
+        order = heaviest_first(mnorm[k_lev], perm, m)
         for i in range(m):
-            w = mnorm[k_lev, perm[i]]
+            w = mnorm[k_lev, perm[order[i]]]
             for j in range(kq):
-                Lm[i, j] = w * R[j, i]
+                Lm[i, j] = w * R[j, order[i]]
+        perm = perm[order]  # the weighted rows' order, which the right-hand side follows
         sq = np.sqrt(mu)
         for j in range(extra):
             Lm[m + j, j] = sq

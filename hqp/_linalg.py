@@ -299,11 +299,12 @@ def min_norm_lstsq(M, b, mu, rank_tol, norms):  # pragma: no cover - compiled
         extra = k if mu > 0.0 else 0
         L = np.zeros((m + extra, k))
         rhs = np.zeros(m + extra)
+        order = heaviest_first(norms, perm, m)
         for i in range(m):
-            w = norms[perm[i]]
+            w = norms[perm[order[i]]]
             for j in range(k):
-                L[i, j] = w * R[j, i]
-            rhs[i] = b[perm[i]]
+                L[i, j] = w * R[j, order[i]]
+            rhs[i] = b[perm[order[i]]]
         sq = np.sqrt(mu)
         for j in range(extra):
             L[m + j, j] = sq
@@ -314,6 +315,20 @@ def min_norm_lstsq(M, b, mu, rank_tol, norms):  # pragma: no cover - compiled
             s += Q[i, j] * y[j]
         u[i] = s
     return u, Q, k
+
+
+@njit(cache=True)
+def heaviest_first(norms, perm, m):  # pragma: no cover - compiled
+    """The order of the weighted rows ``norms[perm[i]] · Rᵀ[i]`` by decreasing weight (stable):
+    Householder QR is row-wise backward stable on rows sorted so (Cox & Higham, as
+    :func:`hqp.lsi.graded_lstsq`). In the pivot order instead, a row of norm 3.2e5 after rows
+    of norm 0.11 and 3.2e-3 blurred them by ``eps`` of its own size, and with a residual of
+    0.24 on them the step along the direction only they fix was 1e-8 off (fuzz ``scaled``
+    1244003733, the kernel: level 1 1.6e-7 relative high)."""
+    w = np.empty(m)
+    for i in range(m):
+        w[i] = -norms[perm[i]]
+    return np.argsort(w, kind="mergesort")
 
 
 @njit(cache=True)

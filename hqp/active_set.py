@@ -32,7 +32,12 @@ from .numerics import CascadeNumerics
 
 
 def active_rows(p: LsiProblem, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows within ``tol`` (relative) of their lower / upper bound at ``v``.
+    """Rows within ``tol`` of their lower / upper bound at ``v``, relative to each row's own
+    round-off scale (:meth:`LsiProblem.own_scale`, as the feasibility test). Relative to
+    ``‖v‖``, a lock 1.7e-12 (unit) inside its bound read as active next to the 5e3-long slacks
+    of a level's light rows: the level was certified there, the lock kept 1.2e-8 short of the
+    bound the optimum holds, and a row of norm 1.7e5 two levels below saw it (fuzz ``scaled``
+    1244004337, level 3 wrong on every backend).
 
     A row is at one bound only, the nearer one, unless ``lo == up`` (an equality: both, any
     sign). An interval narrower than the tolerance is within it of both bounds; taken as at
@@ -42,7 +47,7 @@ def active_rows(p: LsiProblem, v: np.ndarray, tol: float) -> tuple[np.ndarray, n
     set had put it, to its lower one, and the level below came out 1.9e-8 too high
     (fuzz ``scaled`` 2213006653; docs/numerics.md §2 step 3)."""
     y = p.M @ v
-    scale = tol * p.row_scale(v)
+    scale = tol * p.own_scale(v)
     with np.errstate(invalid="ignore"):  # inf − inf on absent sides: never active
         d_lo, d_up = np.abs(y - p.lo), np.abs(y - p.up)
         at_lo = np.isfinite(p.lo) & (d_lo <= scale)

@@ -163,9 +163,11 @@ POLISH_STEP_FLOORS = 1e3
 #: to its rounding has only round-off, and polishing it moved a light row off its target
 #: (``scaled`` 1238004208). The search of the last places (:mod:`hqp.last_place`) cancels only
 #: rows within it: cancelling a row of an unmet level (2.1e12) moved ``ẏ₅`` 4.5e8 units, and
-#: level 5 came out 4.7e-8 relative below its optimum (``scaled`` 1242004183). Four, as
-#: ``SIGN_ROUNDINGS``: the rounding of the row's value, of its target and of their difference,
-#: with room.
+#: level 5 came out 4.7e-8 relative below its optimum (``scaled`` 1242004183). The polish also
+#: reads its free gradient along a singular direction only beyond that many units of the
+#: projection's own rounding (``eps · ‖Zᵀg‖``, :func:`hqp.free_gradient._readable`; ``scaled``
+#: 1243004331). Four, as ``SIGN_ROUNDINGS``: the rounding of the row's value, of its target
+#: and of their difference, with room.
 RESIDUAL_ROUNDINGS = 4.0
 
 #: Sweeps of the search among the doubles next to the refined answer (:mod:`hqp.last_place`)

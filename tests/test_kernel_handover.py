@@ -71,12 +71,14 @@ def test_rows_of_ordinary_size_stay_on_the_kernel():
 def test_an_answer_through_a_near_singular_factorization_is_refined_by_the_numpy_path(
     monkeypatch,
 ):
-    """Fuzz case ``near-singular`` 1226004165: ‖ẏ‖ = 8e5 through unit rows whose smallest kept
-    direction is ~1e-6 of the largest. Rounding ``ẏ`` alone moves a row by 1e-9, below the
-    threshold, but the kernel's factorizations amplify it by their conditioning: its own answer
-    is 1e-3 from the optimum and misses level 7 by 1.5× the criterion. The conditioning
-    factor in the hand-over test sends it to the numpy path, which refines."""
-    levels, bounds, exact, sol = kernel_case("near-singular", 1226004165)
+    """Fuzz case ``near-singular`` 1226008250: ‖ẏ‖ = 1.1e6 through unit rows whose smallest
+    kept direction is ~1e-6 of the largest. Rounding ``ẏ`` alone moves a row by 7.9e-10, below
+    the threshold, but the kernel's factorizations amplify it by their conditioning (4.1e5):
+    its own answer is 0.012 from the optimum and misses level 3 by 1.9e-8 relative (below).
+    The conditioning factor in the hand-over test sends it to the numpy path, which refines.
+    (The case this test had, 1226004165, is handed over earlier since the kernel's weighted
+    least squares are sorted heaviest row first: its active set is not certified.)"""
+    levels, bounds, exact, sol = kernel_case("near-singular", 1226008250)
     assert sol.extras["kernel"] == "fallback"
     assert "conditioning" in sol.fallbacks[len(levels)]
     # The criterion can fail: the rounding alone (conditioning factor left out) keeps the
@@ -85,7 +87,7 @@ def test_an_answer_through_a_near_singular_factorization_is_refined_by_the_numpy
     own = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
     assert own.extras["kernel"] == "numba"
     assert own.extras["resolution"] / own.extras["conditioning"] < hqp.numerics.ROUNDING_HANDOVER
-    assert F.first_wrong_level(lexmp.exact_residuals(bounds, own.x), exact.residuals) == 7
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, own.x), exact.residuals) == 3
 
 
 def test_the_kernel_hands_over_exactly_above_its_threshold(monkeypatch):

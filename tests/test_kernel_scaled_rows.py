@@ -71,3 +71,50 @@ def test_the_certificate_scale_is_the_gradient_terms_with_allowances_not_a_floor
     # can fail: without the dropped-direction allowance it is not
     bare = _gradient_scale(B, res, -res, np.ones(1), z, 0.0, 0.88, 0.0, roundoff_tol, dual_tol)
     assert gradient > dual_tol * bare
+
+
+#: Fuzz ``scaled`` 1244003733 (fresh seed 1244): level 0's least-squares rows have norms 3.2e-3,
+#: 0.11 and 3.2e5; in the pivot order, the heavy row last, the kernel's Householder QR of the
+#: weighted rows blurred the light ones by ``eps`` of the heavy one, and with 0.24 of residual
+#: on them the step along the direction only they fix was 1e-8 off: level 1 1.6e-7 high.
+WEIGHTED_SEED = 1244003733
+
+
+def _weighted_rows():
+    """Level 0's rows of that case at their targets (the inequality at its lower bound, as at
+    the optimum), their norms, and the least-squares solution in 50 digits."""
+    import mpmath
+
+    A, lo, _ = F.to_bounds(F.case("scaled", WEIGHTED_SEED), 2)[0]
+    with mpmath.workdps(50):
+        M, t = mpmath.matrix(A.tolist()), mpmath.matrix(lo.tolist())
+        exact = mpmath.lu_solve(M.T * M, M.T * t)
+    return A, lo, np.linalg.norm(A, axis=1), np.array([float(v) for v in exact])
+
+
+def test_the_kernels_weighted_least_squares_are_row_wise_stable(monkeypatch):
+    """Rows sorted heaviest first (``hqp._linalg.heaviest_first``): the kernel's solve is within
+    ``eps · κ`` of the 50-digit one (κ of the rows, 3e6), the bound of a backward-stable solve."""
+    import hqp._linalg as L
+
+    A, target, norms, exact = _weighted_rows()
+    bound = np.finfo(float).eps * np.linalg.cond(A) * np.linalg.norm(exact)
+    u, _, _ = L.min_norm_lstsq(A, target, 0.0, 1e-9, norms)
+    assert np.linalg.norm(u - exact) <= bound
+    # The criterion can fail: in the pivot order (the uncompiled function, the sort left out)
+    # the solve is 1e-8 off.
+    monkeypatch.setattr(L, "heaviest_first", lambda norms, perm, m: np.arange(m))
+    u, _, _ = L.min_norm_lstsq.py_func(A, target, 0.0, 1e-9, norms)
+    assert np.linalg.norm(u - exact) > bound
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_the_kernels_own_answer_meets_every_level_with_rows_of_such_weights():
+    lexmp = pytest.importorskip("lexmp")
+    levels = F.case("scaled", WEIGHTED_SEED)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    sol = hqp.CascadeQP("quadprog", kernel="numba").solve(F.to_hqp(levels))
+    assert sol.extras["kernel"] == "numba"  # its own answer, not the numpy path's
+    exact = lexmp.solve(bounds, [sol.x])
+    assert exact.certified
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None

@@ -67,3 +67,35 @@ def test_scaled_2026006932_meets_the_50_digit_optimum(monkeypatch):
     monkeypatch.setattr(hqp.active_set, "active_rows", both_sides_rule)
     monkeypatch.setattr(hqp.level_qp, "_inside_to_roundoff", lambda *args: None)
     assert not _exact_everywhere("quadprog")
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_a_row_is_active_only_within_its_own_round_off(monkeypatch):
+    """Fuzz ``scaled`` 1244004337 (fresh seed 1244): level 2's light rows (norms 5e-4 and 2e-5,
+    far from their bounds) have unit slacks 5e3 long; against ``‖v‖`` a lock of level 1 (norm
+    7.1e3) 1.7e-12 inside its bound read as active, the level was certified there, and level
+    3's row of norm 1.7e5 saw the 1.2e-8 the lock was left short. Judged against its own
+    terms, it is not active, and every backend meets every level."""
+    levels = F.case("scaled", 1244004337)
+    bounds = F.to_bounds(levels, F.n_vars(levels))
+    exact = lexmp.solve(bounds)
+    assert exact.certified
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for backend in ("osqp", "proxqp", "daqp", "quadprog"):
+            if backend not in hqp.available_backends():
+                continue
+            x = hqp.CascadeQP(backend).solve(F.to_hqp(levels)).x
+            got = lexmp.exact_residuals(bounds, x)
+            assert F.first_wrong_level(got, exact.residuals) is None, backend
+    # The criterion can fail: a row active within tol · ‖v‖ (the rule before), level 3 is missed.
+    original = hqp.active_set.active_rows
+
+    def normwise(p, v, tol):
+        wide = LsiProblem(p.E, p.f, p.M, p.lo, p.up, p.offset)
+        wide.own_scale = lambda u: np.full(p.M.shape[0], p.row_scale(u))  # type: ignore[method-assign]
+        return original(wide, v, tol)
+
+    monkeypatch.setattr(hqp.active_set, "active_rows", normwise)
+    x = hqp.CascadeQP("quadprog").solve(F.to_hqp(levels)).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3
