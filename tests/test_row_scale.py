@@ -36,15 +36,20 @@ def test_a_long_slack_does_not_loosen_the_rows_without_it():
     assert np.all(p.own_scale(off) <= p.row_scale(off))
 
 
-def _exact_everywhere(backend: str) -> bool:
-    levels = F.case("scaled", 2026006932)
+def _first_wrong(backend: str, seed: int) -> int | None:
+    """The first level of fuzz ``scaled`` ``seed`` that ``backend`` misses (50-digit optimum)."""
+    levels = F.case("scaled", seed)
     bounds = F.to_bounds(levels, F.n_vars(levels))
     exact = lexmp.solve(bounds)
     assert exact.certified
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sol = hqp.CascadeQP(backend).solve(F.to_hqp(levels))
-    return F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals) is None
+    return F.first_wrong_level(lexmp.exact_residuals(bounds, sol.x), exact.residuals)
+
+
+def _exact_everywhere(backend: str) -> bool:
+    return _first_wrong(backend, 2026006932) is None
 
 
 def test_scaled_2026006932_meets_the_50_digit_optimum(monkeypatch):
@@ -76,18 +81,9 @@ def test_a_row_is_active_only_within_its_own_round_off(monkeypatch):
     7.1e3) 1.7e-12 inside its bound read as active, the level was certified there, and level
     3's row of norm 1.7e5 saw the 1.2e-8 the lock was left short. Judged against its own
     terms, it is not active, and every backend meets every level."""
-    levels = F.case("scaled", 1244004337)
-    bounds = F.to_bounds(levels, F.n_vars(levels))
-    exact = lexmp.solve(bounds)
-    assert exact.certified
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for backend in ("osqp", "proxqp", "daqp", "quadprog"):
-            if backend not in hqp.available_backends():
-                continue
-            x = hqp.CascadeQP(backend).solve(F.to_hqp(levels)).x
-            got = lexmp.exact_residuals(bounds, x)
-            assert F.first_wrong_level(got, exact.residuals) is None, backend
+    for backend in ("osqp", "proxqp", "daqp", "quadprog"):
+        if backend in hqp.available_backends():
+            assert _first_wrong(backend, 1244004337) is None, backend
     # The criterion can fail: a row active within tol · ‖v‖ (the rule before), level 3 is missed.
     original = hqp.active_set.active_rows
 
@@ -97,5 +93,4 @@ def test_a_row_is_active_only_within_its_own_round_off(monkeypatch):
         return original(wide, v, tol)
 
     monkeypatch.setattr(hqp.active_set, "active_rows", normwise)
-    x = hqp.CascadeQP("quadprog").solve(F.to_hqp(levels)).x
-    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3
+    assert _first_wrong("quadprog", 1244004337) == 3
