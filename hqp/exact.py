@@ -48,6 +48,37 @@ def within_rounding(A: np.ndarray, x: np.ndarray, target: np.ndarray, r: np.ndar
     return np.abs(r) <= RESIDUAL_ROUNDINGS * rounding
 
 
+def level_value_difference(A, a, b, lower, upper) -> float:
+    """``‖w(a)‖² − ‖w(b)‖²`` for the interval residuals ``w`` of rows ``A``, to ~2⁻¹⁰⁶ of the
+    values: residuals in double-double (:func:`double_double_residuals`) and their squares'
+    terms summed at once (:func:`math.fsum`). Each level value rounded to double first sees a
+    difference only to its last place: 1.1e-20 at a value of 0.22, which decided a lower level
+    (fuzz ``scaled`` 1245004519)."""
+    ta, tb = _square_terms(A, a, lower, upper), _square_terms(A, b, lower, upper)
+    if not (np.all(np.isfinite(ta)) and np.all(np.isfinite(tb))):  # squares beyond doubles
+        wa = exact_interval_residuals(A, a, lower, upper)
+        wb = exact_interval_residuals(A, b, lower, upper)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return float(wa @ wa) - float(wb @ wb)
+    return math.fsum([*ta.tolist(), *(-tb).tolist()])
+
+
+def _square_terms(A, x, lower, upper) -> np.ndarray:
+    """The terms whose exact sum is ``Σ w_i²`` to double-double accuracy (w = hi + lo)."""
+    finite_lo, finite_up = np.isfinite(lower), np.isfinite(upper)
+    b_hi, b_lo = double_double_residuals(A, x, np.where(finite_lo, lower, 0.0))
+    a_hi, a_lo = double_double_residuals(A, x, np.where(finite_up, upper, 0.0))
+    below = finite_lo & (b_hi < 0)
+    above = finite_up & (a_hi > 0) & ~below
+    hi = np.where(below, b_hi, np.where(above, a_hi, 0.0))
+    lo = np.where(below, b_lo, np.where(above, a_lo, 0.0))
+    h_hi, h_lo = _split(hi)
+    with np.errstate(over="ignore", invalid="ignore"):
+        square = hi * hi  # and its exact rounding error (Dekker's product)
+        error = ((h_hi * h_hi - square) + 2.0 * h_hi * h_lo) + h_lo * h_lo
+        return np.concatenate([square, error, 2.0 * hi * lo, lo * lo])
+
+
 def double_double_residuals(A: np.ndarray, x: np.ndarray, b: np.ndarray):
     """``A x − b`` as ``(hi, lo)``: ``hi`` correctly rounded, ``lo`` the rounding of what is
     left, so ``hi + lo`` carries the exact residual to ~2⁻¹⁰⁶ relative (for

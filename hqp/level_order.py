@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import exact_interval_residuals
+from .exact import exact_interval_residuals, level_value_difference
 from .hierarchy import StackedLevel
 from .numerics import EXACT_ATOL, EXACT_RTOL, LAST_PLACE_FRACTION, TIE_FRACTION
 
@@ -21,13 +21,23 @@ def level_values(levels: list[StackedLevel], x: np.ndarray) -> list[float]:
     return [level_value(level, x) for level in levels]
 
 
-def lex_order(levels: list[StackedLevel], fa, fb, scale: float, criterion_ties=True) -> int:
-    """:func:`_lex_compare` on level values already evaluated (``scale``: ``‖ẏ‖`` of ``b``);
-    without ``criterion_ties`` two values are equal only within the rounding band."""
+def lex_order(levels: list[StackedLevel], fa, fb, scale: float) -> int:
+    """:func:`_lex_compare` on level values already evaluated (``scale``: ``‖ẏ‖`` of ``b``)."""
     for level, a, b in zip(levels, fa, fb, strict=True):
         band = rounding_band(level, scale)
-        if abs(a - b) > (tie(band, a, b) if criterion_ties else band):
+        if abs(a - b) > tie(band, a, b):
             return -1 if a < b else 1
+    return 0
+
+
+def reading_order(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray, scale: float) -> int:
+    """:func:`lex_order` of ``a`` and ``b`` with ties only within the rounding band, each
+    level's difference evaluated to double-double accuracy
+    (:func:`hqp.exact.level_value_difference`), not as the difference of two rounded values."""
+    for level in levels:
+        d = level_value_difference(level.J, a, b, level.lower, level.upper)
+        if abs(d) > rounding_band(level, scale):
+            return -1 if d < 0 else 1
     return 0
 
 

@@ -33,6 +33,7 @@ from .level_order import (
     level_value,
     level_values,
     lex_order,
+    reading_order,
     rounding_band,
 )
 from .lsi import graded_lstsq, row_norms
@@ -90,9 +91,7 @@ def _reading_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -
     structure's. Level 1 at 6.9e-21 against 9.6e-22 (optimum 0; band 1e-23) bought level 3 a
     value 3.4e-8 relative *below* its optimum, and with the criterion's ties that reading was
     kept (fuzz ``near-singular`` 1235004322 on every solver; the other is the rounded optimum)."""
-    scale = float(np.linalg.norm(b))
-    fa, fb = level_values(levels, a), level_values(levels, b)
-    return lex_order(levels, fa, fb, scale, criterion_ties=False)
+    return reading_order(levels, a, b, float(np.linalg.norm(b)))
 
 
 def _polished(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:

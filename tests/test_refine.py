@@ -385,3 +385,52 @@ def test_met_rows_outside_beyond_their_rounding_are_read_as_slack_rows_too(monke
         monkeypatch.setattr(R, "_reads_differently", held_only)
         x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 0
+
+
+def test_a_level_difference_below_the_values_last_place_is_evaluated_exactly():
+    """Two points whose level values (1.0625) round to the same double differ by 2⁻⁵⁴ in one
+    row's residual: the double-double difference is the exact 2⁻⁵⁵ − 2⁻¹⁰⁸ where the rounded
+    values see 0."""
+    from fractions import Fraction
+
+    from hqp.exact import level_value_difference
+
+    A = np.array([[1.0, 0.0], [0.0, 1.0]])
+    lo = np.array([0.5, -np.inf])
+    up = np.array([0.5, 3.0])
+    a = np.array([0.25, 4.0])
+    b = np.array([0.25 + 2.0**-54, 4.0])
+    exact = (Fraction(0.25) - Fraction(0.5)) ** 2 - (Fraction(b[0]) - Fraction(0.5)) ** 2
+    d = level_value_difference(A, a, b, lo, up)
+    assert d == float(exact) and d > 0
+    # The criterion can fail: the rounded values are equal.
+    w = lambda x: np.array([x[0] - 0.5, x[1] - 3.0])  # noqa: E731
+    assert float(w(a) @ w(a)) == float(w(b) @ w(b))
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_the_readings_are_compared_beyond_the_last_place_of_a_level_value(monkeypatch):
+    """``scaled`` 1245004519 (fresh seed 1245): the first reading's answer is worse at level 2
+    by 1.1e-20 (exact) at a value of 0.22 — both values round to the same double — and bought
+    level 3 2.5e-7 *below* its optimum and level 7 3.8e-8 relative below; compared on rounded
+    values, levels 0–2 tied and it was kept on osqp, proxqp, daqp and quadprog."""
+    import fuzz_cases as F
+    from test_narrow_intervals import solved_scaled
+
+    import hqp.level_order as LO
+
+    lexmp, bounds, tasks, answers, exact = solved_scaled(1245004519)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+
+    # The criterion can fail: compared on level values rounded to double, level 7 is missed.
+    def rounded(levels, a, b, scale):
+        fa, fb = LO.level_values(levels, a), LO.level_values(levels, b)
+        for level, u, v in zip(levels, fa, fb, strict=True):
+            if abs(u - v) > LO.rounding_band(level, scale):
+                return -1 if u < v else 1
+        return 0
+
+    monkeypatch.setattr(hqp.refine, "reading_order", rounded)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 7
