@@ -109,9 +109,7 @@ def polish(p: LsiProblem, v: np.ndarray, num: CascadeNumerics) -> tuple[np.ndarr
         cand, ok = _certified_minimiser(p, W, beta, v, num)
         if ok:
             return cand, True
-        if not p.feasible(cand, num.feasibility_tol):
-            continue
-        if p.objective(cand) < best_value:
+        if p.feasible(cand, num.feasibility_tol) and p.objective(cand) < best_value:
             best, best_value = cand, p.objective(cand)
     if raw_ok and certify(p, v, num, num.active_tol):
         return v, True
@@ -160,10 +158,10 @@ def _certified_minimiser(p: LsiProblem, W, beta, v, num) -> tuple[np.ndarray, bo
     one where it is, else the refined one (:func:`~hqp.lsi.refined_minimiser`, which costs
     two exactly rounded residuals: only where the plain one fails)."""
     plain = minimiser_on(p, W, beta, v, num)
-    if p.feasible(plain, num.feasibility_tol) and certify(p, plain, num, num.active_tol):
+    if certify(p, plain, num, num.active_tol):  # (the certificate tests feasibility first)
         return plain, True
     exact = refined_minimiser(p, W, beta, plain, num)
-    return exact, p.feasible(exact, num.feasibility_tol) and certify(p, exact, num, num.active_tol)
+    return exact, certify(p, exact, num, num.active_tol)
 
 
 def _finished(p: LsiProblem, v, side, num) -> tuple[np.ndarray, bool]:
@@ -175,9 +173,8 @@ def _finished(p: LsiProblem, v, side, num) -> tuple[np.ndarray, bool]:
     W = np.array(sorted(side), dtype=int)
     beta = np.array([side[i] for i in W])
     exact = refined_minimiser(p, W, beta, minimiser_on(p, W, beta, v, num), num)
-    if p.feasible(exact, num.feasibility_tol) and no_gain(p, exact, v, num):
-        if certify(p, exact, num, num.active_tol):
-            return exact, True
+    if no_gain(p, exact, v, num) and certify(p, exact, num, num.active_tol):
+        return exact, True
     return v, False
 
 
