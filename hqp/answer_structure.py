@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import exact_interval_residuals
+from .exact import exact_interval_residuals, outside_beyond_rounding
 from .hierarchy import StackedLevel
 from .lsi import row_norms
 from .numerics import CascadeNumerics
@@ -37,7 +37,7 @@ class AnswerStructure:
         slack = ineq & (np.abs(w) > num.active_tol * scale)
         if outside_as_slack:  # rows outside beyond their own rounding eps·|J_i|·|ẏ| (exact)
             w_x = exact_interval_residuals(J, x, lo, up)
-            slack |= ineq & (np.abs(w_x) > np.finfo(float).eps * (np.abs(J) @ np.abs(x)))
+            slack |= ineq & outside_beyond_rounding(J, x, w_x)
             w = np.where(w_x != 0, w_x, w)  # the side of their target: exact (only its sign)
         near = num.feasibility_tol * scale * norms
         with np.errstate(invalid="ignore"):
@@ -94,6 +94,11 @@ class AnswerStructure:
             and np.array_equal(ls, other._ls)
             and np.array_equal(self._target[ls], other._target[ls])
         )
+
+    def slack_only_here(self, other: AnswerStructure) -> np.ndarray:
+        """Rows (all levels stacked) this reading takes as least-squares rows and ``other``
+        does not: where two readings of one answer differ in their structure."""
+        return self._ls & ~other._ls
 
     def is_held(self, k: int) -> bool:
         return bool(self._held[self._met_index[k]])

@@ -48,6 +48,13 @@ def within_rounding(A: np.ndarray, x: np.ndarray, target: np.ndarray, r: np.ndar
     return np.abs(r) <= RESIDUAL_ROUNDINGS * rounding
 
 
+def outside_beyond_rounding(A: np.ndarray, x: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Per row, is its exact interval residual ``w`` (:func:`exact_interval_residuals` at
+    ``x``) beyond the row's own rounding ``eps · |a|·|ẏ|``? Such a row lies outside its bounds
+    for the answer itself, not for the rounding of ``ẏ``."""
+    return np.abs(w) > np.finfo(float).eps * (np.abs(A) @ np.abs(x))
+
+
 def level_value_difference(A, a, b, lower, upper) -> float:
     """``‖w(a)‖² − ‖w(b)‖²`` for the interval residuals ``w`` of rows ``A``, to ~2⁻¹⁰⁶ of the
     values: residuals in double-double (:func:`double_double_residuals`) and their squares'

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import exact_interval_residuals, level_value_difference
+from .exact import exact_interval_residuals, level_value_difference, within_rounding
 from .hierarchy import StackedLevel
 from .numerics import EXACT_ATOL, EXACT_RTOL, LAST_PLACE_FRACTION, TIE_FRACTION
 
@@ -19,6 +19,15 @@ def level_value(level: StackedLevel, x: np.ndarray) -> float:
 def level_values(levels: list[StackedLevel], x: np.ndarray) -> list[float]:
     """Every level's ``‖w_k‖²`` at ``x``, residuals evaluated exactly (:func:`level_value`)."""
     return [level_value(level, x) for level in levels]
+
+
+def at_its_rounding(level: StackedLevel, x: np.ndarray) -> bool:
+    """Is every row of the level within its rounding at ``x`` (exact interval residual within
+    :func:`hqp.exact.within_rounding` of the bound it leaves)? Then ``‖w_k‖²`` is the rounding
+    of ``ẏ``, and a smaller value elsewhere is no better answer."""
+    w = exact_interval_residuals(level.J, x, level.lower, level.upper)
+    target = np.where(w < 0, level.lower, np.where(w > 0, level.upper, 0.0))
+    return bool(within_rounding(level.J, x, target, w).all())
 
 
 def lex_order(levels: list[StackedLevel], fa, fb, scale: float) -> int:

@@ -26,15 +26,22 @@ from collections.abc import Callable
 import numpy as np
 
 from .answer_structure import AnswerStructure
-from .exact import exact_interval_residuals, exact_residuals
+from .exact import (
+    exact_interval_residuals,
+    exact_residuals,
+    level_value_difference,
+    outside_beyond_rounding,
+)
 from .free_gradient import polish
 from .hierarchy import StackedLevel
 from .level_order import (
+    at_its_rounding,
     level_value,
     level_values,
     lex_order,
     reading_order,
     rounding_band,
+    tie,
 )
 from .lsi import graded_lstsq, row_norms
 from .numerics import (
@@ -80,18 +87,64 @@ def refine(
     best = finished(False)
     if _reads_differently(levels, x, num):
         other = finished(True)
-        best = other if _reading_compare(levels, other, best) < 0 else best
+        apart = AnswerStructure(levels, x, num, outside_as_slack=True).slack_only_here(
+            AnswerStructure(levels, x, num)
+        )
+        best = other if _reading_compare(levels, other, best, apart) < 0 else best
     return best
 
 
-def _reading_compare(levels: list[StackedLevel], a: np.ndarray, b: np.ndarray) -> int:
-    """:func:`_lex_compare` of the two readings' answers with ties only within the rounding
-    band: two structures are two answers, and a lower level's gain bought by a higher level's
-    difference beyond the rounding of ``ẏ`` — however far below the criterion — is a wrong
-    structure's. Level 1 at 6.9e-21 against 9.6e-22 (optimum 0; band 1e-23) bought level 3 a
-    value 3.4e-8 relative *below* its optimum, and with the criterion's ties that reading was
-    kept (fuzz ``near-singular`` 1235004322 on every solver; the other is the rounded optimum)."""
-    return reading_order(levels, a, b, float(np.linalg.norm(b)))
+def _reading_compare(
+    levels: list[StackedLevel], a: np.ndarray, b: np.ndarray, apart: np.ndarray
+) -> int:
+    """Which of the second reading's answer ``a`` and the first's ``b`` is better: ``a`` if
+    :func:`_second_reading_stands`, else :func:`_lex_compare` with ties only within the
+    rounding band. Two structures are two answers, and a lower level's gain bought by a
+    higher level's difference beyond the rounding of ``ẏ`` — however far below the criterion —
+    is a wrong structure's. Level 1 at 6.9e-21 against 9.6e-22 (optimum 0; band 1e-23) bought
+    level 3 a value 3.4e-8 relative *below* its optimum, and with the criterion's ties that
+    reading was kept (fuzz ``near-singular`` 1235004322 on every solver; the other is the
+    rounded optimum). ``apart``: the rows the second reading alone takes as slack rows."""
+    order = reading_order(levels, a, b, float(np.linalg.norm(b)))
+    if order > 0 and _second_reading_stands(levels, a, b, apart):
+        return -1
+    return order
+
+
+def _second_reading_stands(
+    levels: list[StackedLevel], a: np.ndarray, b: np.ndarray, apart: np.ndarray
+) -> bool:
+    """Is the second reading's answer ``a`` consistent where the readings differ, and no
+    worse than ``b`` above that beyond the rounding of ``ẏ``?
+
+    The readings take the same rows the same way above the first level ``k`` with a row in
+    ``apart``; there ``a`` read them as slack rows, and if ``a`` leaves every one outside
+    beyond its own rounding, ``a`` is a stationary point of level ``k``'s own objective and
+    ``b``, which meets them, is not. So ``a`` stands unless ``b`` is better above ``k`` on a
+    level where ``a`` is not at its rounding (:func:`at_its_rounding`), or better at ``k``
+    beyond a tie. Levels 0–4 of ``scaled`` 1245004274, both readings at their rounding (level
+    0 differs by 0.0075 of one squared unit of it), decided for ``b``, which meets a row of
+    level 5 that the optimum leaves 5.7e5 units outside: level 5 6e-11 and level 8 2.1e-8
+    relative above their optima on every solver. On ``near-singular`` 1235004322, ``b``,
+    better at the level of the rows apart (2.9e-11) and *below* the optimum at the next
+    (3.4e-8) after its level 1 at the rounding, is kept out by the same rule: it is the
+    second reading that leaves its rows apart outside."""
+    cuts = np.cumsum([level.J.shape[0] for level in levels])[:-1]
+    per_level = np.split(apart, cuts)
+    below = [k for k, rows in enumerate(per_level) if rows.any()]
+    if not below:
+        return False
+    for level, rows in zip(levels, per_level, strict=True):
+        w = exact_interval_residuals(level.J[rows], a, level.lower[rows], level.upper[rows])
+        if not outside_beyond_rounding(level.J[rows], a, w).all():
+            return False
+    k, scale = below[0], float(np.linalg.norm(b))
+    for level in levels[:k]:
+        d = level_value_difference(level.J, a, b, level.lower, level.upper)
+        if d > rounding_band(level, scale) and not at_its_rounding(level, a):
+            return False
+    fa, fb = level_value(levels[k], a), level_value(levels[k], b)
+    return fa - fb <= tie(rounding_band(levels[k], scale), fa, fb)
 
 
 def _polished(levels: list[StackedLevel], x: np.ndarray, num: CascadeNumerics) -> np.ndarray:

@@ -294,7 +294,7 @@ def test_two_readings_are_compared_with_ties_within_the_rounding_band_only(monke
     for b, x in answers.items():
         assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
     # The criterion can fail: with the criterion's ties, level 3 is missed.
-    monkeypatch.setattr(R, "_reading_compare", R._lex_compare)
+    monkeypatch.setattr(R, "_reading_compare", lambda levels, a, b, _: R._lex_compare(levels, a, b))
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 3
 

@@ -19,6 +19,7 @@ from test_narrow_intervals import both_sides_rule, solved_scaled, without_the_ru
 import hqp
 import hqp.active_set
 import hqp.cascade
+import hqp.refine as R
 from hqp.answer_structure import AnswerStructure
 from hqp.backends import PREFERRED_BACKENDS
 from hqp.exact import exact_residuals
@@ -432,5 +433,52 @@ def test_the_readings_are_compared_beyond_the_last_place_of_a_level_value(monkey
         return 0
 
     monkeypatch.setattr(hqp.refine, "reading_order", rounded)
+    # (the second reading also stands by its rows apart, which this variant turns off too)
+    monkeypatch.setattr(R, "_second_reading_stands", lambda *a: False)
     x = hqp.CascadeQP("quadprog").solve(tasks).x
     assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 7
+
+
+def test_the_second_reading_stands_where_it_leaves_its_rows_apart_outside():
+    """Level 0 is ``y₀ = 1``; level 1 is ``y₁ ≤ 0`` and ``y₁ = 1`` (optimum ``y₁ = ½``, the
+    inequality row ½ outside). The second reading ``a`` leaves that row outside and is one
+    unit in the last place off at level 0 — its rounding — against ``b``, which meets the row
+    and level 0 exactly: ``a`` stands. Not when its level-0 miss is beyond its rounding, nor
+    when it meets the row it read apart."""
+    from hqp.hierarchy import stack
+
+    level0 = stack([hqp.Equality(np.array([[1.0, 0.0]]), np.ones(1))], 2)
+    level1 = stack(
+        [
+            hqp.Inequality(np.array([[0.0, 1.0]]), np.full(1, -np.inf), np.zeros(1)),
+            hqp.Equality(np.array([[0.0, 1.0]]), np.ones(1)),
+        ],
+        2,
+    )
+    levels = [level0, level1]
+    apart = np.array([False, True, False])  # the inequality row of level 1
+    b = np.array([1.0, 0.0])
+    a = np.array([1.0 + 2.0**-52, 0.5])
+    assert R.reading_order(levels, a, b, float(np.linalg.norm(b))) > 0  # b better at level 0
+    assert R._reading_compare(levels, a, b, apart) < 0
+    # The criterion can fail: a level-0 miss beyond the rounding of ẏ decides for b,
+    assert R._reading_compare(levels, np.array([1.0 + 1e-10, 0.5]), b, apart) > 0
+    # and so does a second reading that meets the row it read apart.
+    assert R._reading_compare(levels, np.array([1.0 + 2.0**-52, 0.0]), b, apart) > 0
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_readings_equal_at_their_rounding_above_the_rows_apart_are_not_decided_there(monkeypatch):
+    """``scaled`` 1245004274 (fresh seed 1245): the readings differ in one row of level 5,
+    which the 50-digit optimum leaves 5.7e5 units outside and the first reading meets. Levels
+    0–4 are at the rounding of ``ẏ`` in both (level 0 differs by 0.0075 of one squared unit
+    of it), and they decided for the first: level 5 6e-11, level 8 2.1e-8 relative above their
+    optima on every backend and the kernel."""
+    lexmp, bounds, tasks, answers, exact = solved_scaled(1245004274, kernel=True)
+    for b, x in answers.items():
+        assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) is None, b
+    # The criterion can fail: with the readings compared on their level values alone, level 8
+    # is missed.
+    monkeypatch.setattr(R, "_second_reading_stands", lambda *a: False)
+    x = hqp.CascadeQP("quadprog").solve(tasks).x
+    assert F.first_wrong_level(lexmp.exact_residuals(bounds, x), exact.residuals) == 8
