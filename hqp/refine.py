@@ -131,14 +131,15 @@ def _second_reading_stands(
     second reading that leaves its rows apart outside."""
     cuts = np.cumsum([level.J.shape[0] for level in levels])[:-1]
     per_level = np.split(apart, cuts)
-    below = [k for k, rows in enumerate(per_level) if rows.any()]
-    if not below:
+    with_rows = [k for k, rows in enumerate(per_level) if rows.any()]
+    if not with_rows:
         return False
-    for level, rows in zip(levels, per_level, strict=True):
-        w = exact_interval_residuals(level.J[rows], a, level.lower[rows], level.upper[rows])
-        if not outside_beyond_rounding(level.J[rows], a, w).all():
+    for k in with_rows:
+        J, lo, up = levels[k].J[per_level[k]], levels[k].lower, levels[k].upper
+        w = exact_interval_residuals(J, a, lo[per_level[k]], up[per_level[k]])
+        if not outside_beyond_rounding(J, a, w).all():
             return False
-    k, scale = below[0], float(np.linalg.norm(b))
+    k, scale = with_rows[0], float(np.linalg.norm(b))
     for level in levels[:k]:
         d = level_value_difference(level.J, a, b, level.lower, level.upper)
         if d > rounding_band(level, scale) and not at_its_rounding(level, a):
